@@ -1,0 +1,46 @@
+//! # hybrid-core
+//!
+//! The engine of the `hybrid` crate: it simulates hybrid dynamical systems — modes with their
+//! own vector fields, switching surfaces `h(t, x) = 0` between them, and jumps that reset the
+//! state — and it follows motion *on* a switching surface (sliding modes) without chattering.
+//!
+//! A model implements [`Model`]; [`simulate`] runs it with [`Options`] and returns a
+//! [`Trajectory`] (accepted steps, dense-output samples, the event log, statistics) or a typed
+//! [`Error`].
+//!
+//! ## What happens at a surface
+//!
+//! With `fαn`, `fβn` the rates of `h` along the fields on either side (seed Fig. 5):
+//!
+//! * the fields agree in sign: the state **crosses**, the mode changes;
+//! * both push into the surface: the state **slides** with Filippov's equivalent field
+//!   `v = r fα + (1 − r) fβ`, `r = fβn/(fβn − fαn)`, integrated by the same stepper at large
+//!   steps and projected back onto the surface after every step; sliding ends where `r`
+//!   reaches 0 or 1 (a tangency), located as an event, and the motion continues in the mode
+//!   that leaves;
+//! * both push away: the surface **repels**; the engine logs it and takes the mode on the
+//!   positive side.
+//!
+//! After a jump whose reset maps the state to itself while the new field presses on into the
+//! guard (an inelastic collision), the engine slides along the guard with the flow-then-reset
+//! limit `v = ∂R/∂t + DR·f` until the field stops pressing (see [`Motion::Constrained`]).
+//!
+//! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
+//! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.
+
+mod error;
+mod model;
+mod options;
+mod root;
+mod simulate;
+mod sliding;
+pub mod stepper;
+mod trajectory;
+
+pub use error::{At, Error};
+pub use model::{Direction, Model, State, Transition, Watch};
+pub use nalgebra;
+pub use options::{Method, Options, RootFinder, SlidingMethod};
+pub use root::{narrow, Bracket};
+pub use simulate::simulate;
+pub use trajectory::{Event, EventKind, Motion, Sample, Stats, Termination, Trajectory};

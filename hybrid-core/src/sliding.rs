@@ -1,0 +1,369 @@
+//! Equivalent dynamics of sliding motions and their exit functions.
+//!
+//! **Filippov sliding** on a region surface `h = 0` between modes α and β: with the normal
+//! components `fαn = dh/dt|fα`, `fβn = dh/dt|fβ` (seed eqs. 5–6)
+//!
+//! ```text
+//! v = r fα + (1 − r) fβ,   r = fβn / (fβn − fαn)
+//! ```
+//!
+//! is the convex combination of the two fields that is tangent to the surface. It is defined
+//! while both fields push into the surface; `r` reaches 1 where `fαn = 0` (α becomes tangent
+//! and the motion continues in α) and 0 where `fβn = 0` (it continues in β).
+//!
+//! **Constrained sliding** after a jump: when the reset `R` of a guard maps the state to itself
+//! and the mode's field `f` presses into the guard, the naive simulation alternates a flow
+//! step with a reset. Its limit as the step goes to zero is the flow of
+//!
+//! ```text
+//! v = d/dτ R(t + τ, x + τ f)|τ=0 = ∂R/∂t + DR · f,
+//! ```
+//!
+//! evaluated here by the central difference `(R(t+δ, x+δf) − R(t−δ, x−δf)) / 2δ`,
+//! `δ = ε^{1/3}(1+‖x‖∞)/(1+‖f‖∞)`. For an inelastic contact `R` sets a velocity to that of the
+//! surface it touches, and `v` is the constrained motion of the two bodies together. The motion
+//! lasts while `f` keeps pressing into the guard.
+
+use crate::error::{At, Error};
+use crate::model::{Direction, Model, State, Transition};
+use crate::trajectory::{Motion, Stats};
+
+/// Fields and normal components at a point of a Filippov sliding motion.
+pub(crate) struct FilippovPoint<const N: usize> {
+    pub fa: State<N>,
+    pub fb: State<N>,
+    pub na: f64,
+    pub nb: f64,
+}
+
+impl<const N: usize> FilippovPoint<N> {
+    /// Filippov's convex combination `r fα + (1 − r) fβ`.
+    pub fn velocity(&self) -> State<N> {
+        let r = self.nb / (self.nb - self.na);
+        self.fa * r + self.fb * (1.0 - r)
+    }
+}
+
+/// `At` for an error report.
+pub(crate) fn at<M: core::fmt::Debug, const N: usize>(
+    t: f64,
+    motion: &Motion<M>,
+    x: &State<N>,
+) -> At {
+    At {
+        t,
+        mode: motion.to_string(),
+        state: x.iter().copied().collect(),
+    }
+}
+
+/// A mode's field, counted and checked for finiteness.
+pub(crate) fn mode_field<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<State<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    stats.field_evaluations += 1;
+    let f = model.field(mode, t, x);
+    if f.iter().all(|v| v.is_finite()) {
+        Ok(f)
+    } else {
+        Err(Error::NonFiniteField(at(t, &Motion::Mode(mode), x)))
+    }
+}
+
+/// A switching function's rate along `f`, counted and checked.
+pub(crate) fn rate<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+    stats: &mut Stats,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    stats.surface_evaluations += 1;
+    let r = model.surface_rate(i, t, x, f);
+    if r.is_finite() {
+        Ok(r)
+    } else {
+        Err(Error::NonFiniteSurface {
+            surface: i,
+            at: at(t, &Motion::Mode(mode), x),
+        })
+    }
+}
+
+/// Both fields and normal components for Filippov sliding on `surface`.
+pub(crate) fn filippov_point<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<FilippovPoint<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let fa = mode_field(model, alpha, t, x, stats)?;
+    let fb = mode_field(model, beta, t, x, stats)?;
+    let na = rate(model, alpha, surface, t, x, &fa, stats)?;
+    let nb = rate(model, beta, surface, t, x, &fb, stats)?;
+    Ok(FilippovPoint { fa, fb, na, nb })
+}
+
+/// The reset of the jump of `mode` on `surface` in `direction`, at `(t, x)`.
+pub(crate) fn reset<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    surface: usize,
+    direction: Direction,
+    t: f64,
+    x: &State<N>,
+) -> Result<State<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let motion = Motion::Constrained {
+        surface,
+        mode,
+        direction: direction.sign() as i8,
+        order: 0,
+    };
+    match model.transition(mode, surface, direction, t, x) {
+        Transition::Jump { state, .. } if state.iter().all(|v| v.is_finite()) => Ok(state),
+        Transition::Jump { .. } => Err(Error::NonFiniteReset {
+            surface,
+            at: at(t, &motion, x),
+        }),
+        _ => Err(Error::ResetUndefined {
+            surface,
+            at: at(t, &motion, x),
+        }),
+    }
+}
+
+/// The flow-then-reset velocity `∂R/∂t + DR · f` of a constrained sliding motion.
+pub(crate) fn constrained_velocity<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    surface: usize,
+    direction: Direction,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+) -> Result<State<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+    let plus = reset(model, mode, surface, direction, t + delta, &(x + f * delta))?;
+    let minus = reset(model, mode, surface, direction, t - delta, &(x - f * delta))?;
+    Ok((plus - minus) / (2.0 * delta))
+}
+
+/// The velocity of any motion at `(t, x)`.
+pub(crate) fn motion_velocity<Md, const N: usize, const S: usize>(
+    model: &Md,
+    motion: Motion<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<State<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let v = match motion {
+        Motion::Mode(m) => return mode_field(model, m, t, x, stats),
+        Motion::Filippov {
+            surface,
+            alpha,
+            beta,
+            ..
+        } => filippov_point(model, surface, alpha, beta, t, x, stats)?.velocity(),
+        Motion::Constrained {
+            surface,
+            mode,
+            direction,
+            ..
+        } => {
+            let f = mode_field(model, mode, t, x, stats)?;
+            constrained_velocity(model, mode, surface, direction_of(direction), t, x, &f)?
+        }
+    };
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(v)
+    } else {
+        Err(Error::NonFiniteField(at(t, &motion, x)))
+    }
+}
+
+/// `+1 → Rising`, otherwise `Falling`.
+pub(crate) fn direction_of(sign: i8) -> Direction {
+    if sign > 0 {
+        Direction::Rising
+    } else {
+        Direction::Falling
+    }
+}
+
+/// Exit functions of a sliding motion: each stays positive while the motion lasts.
+/// Filippov: `[−s fαn, s fβn]` (α, β press into the surface), `s` the sign of `h` on α's side.
+/// Constrained: `[d · dh/dt|f, +∞]` for a first-order contact, `[d · d²h/dt²|f, +∞]` for a
+/// second-order one (the field presses into the guard in its direction `d`).
+pub(crate) fn exit_values<Md, const N: usize, const S: usize>(
+    model: &Md,
+    motion: Motion<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<[f64; 2], Error>
+where
+    Md: Model<N, S>,
+{
+    match motion {
+        Motion::Mode(_) => Ok([f64::INFINITY; 2]),
+        Motion::Filippov {
+            surface,
+            alpha,
+            beta,
+            alpha_side,
+        } => {
+            let p = filippov_point(model, surface, alpha, beta, t, x, stats)?;
+            let s = f64::from(alpha_side);
+            Ok([-s * p.na, s * p.nb])
+        }
+        Motion::Constrained {
+            surface,
+            mode,
+            direction,
+            order,
+        } => {
+            let r = if order == 2 {
+                curvature(model, mode, surface, t, x, stats)?
+            } else {
+                let f = mode_field(model, mode, t, x, stats)?;
+                rate(model, mode, surface, t, x, &f, stats)?
+            };
+            Ok([f64::from(direction) * r, f64::INFINITY])
+        }
+    }
+}
+
+/// Second derivative of `h_i` along the flow of `mode`: `d²h/dt²` at `(t, x)`, by the central
+/// second difference `(h(φ(δ)) − 2h(x) + h(φ(−δ)))/δ²` on the flow `φ` of the field, taken by
+/// one classic RK4 step each way, `δ = ε^{1/4}(1+‖x‖∞)/(1+‖f‖∞)`. Truncation error `O(δ²)`
+/// (about `1e-8` relative), rounding `ε |h|/δ²`.
+pub(crate) fn curvature<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    let f = mode_field(model, mode, t, x, stats)?;
+    let delta = probe_step(x, &f);
+    let xp = flow(model, mode, t, x, &f, delta, stats)?;
+    let xm = flow(model, mode, t, x, &f, -delta, stats)?;
+    stats.surface_evaluations += 3;
+    let h0 = model.surface(i, t, x);
+    let hp = model.surface(i, t + delta, &xp);
+    let hm = model.surface(i, t - delta, &xm);
+    let c = (hp - 2.0 * h0 + hm) / (delta * delta);
+    if c.is_finite() {
+        Ok(c)
+    } else {
+        Err(Error::NonFiniteSurface {
+            surface: i,
+            at: at(t, &Motion::Mode(mode), x),
+        })
+    }
+}
+
+/// The probe step `δ = ε^{1/4}(1+‖x‖∞)/(1+‖f‖∞)` of the second-order tests at a surface.
+pub(crate) fn probe_step<const N: usize>(x: &State<N>, f: &State<N>) -> f64 {
+    f64::EPSILON.powf(0.25) * (1.0 + x.amax()) / (1.0 + f.amax())
+}
+
+/// The flow of `mode` from `(t, x)` over `tau` (either sign) by one classic RK4 step, `f` the
+/// field at `(t, x)`; local error `O(τ⁵)`.
+pub(crate) fn flow<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+    tau: f64,
+    stats: &mut Stats,
+) -> Result<State<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let k1 = *f;
+    let k2 = mode_field(model, mode, t + 0.5 * tau, &(x + k1 * (0.5 * tau)), stats)?;
+    let k3 = mode_field(model, mode, t + 0.5 * tau, &(x + k2 * (0.5 * tau)), stats)?;
+    let k4 = mode_field(model, mode, t + tau, &(x + k3 * tau), stats)?;
+    Ok(x + (k1 + (k2 + k3) * 2.0 + k4) * (tau / 6.0))
+}
+
+/// Gradient `∇ₓh_i(t, x)` by central differences, step `ε^{1/3}(1 + |xⱼ|)` per component.
+pub(crate) fn gradient<Md, const N: usize, const S: usize>(
+    model: &Md,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> State<N>
+where
+    Md: Model<N, S>,
+{
+    let mut g = State::<N>::zeros();
+    for j in 0..N {
+        let d = f64::EPSILON.cbrt() * (1.0 + x[j].abs());
+        let (mut xp, mut xm) = (*x, *x);
+        xp[j] += d;
+        xm[j] -= d;
+        g[j] = (model.surface(i, t, &xp) - model.surface(i, t, &xm)) / (2.0 * d);
+    }
+    stats.surface_evaluations += 2 * N;
+    g
+}
+
+/// Rate of `h_i` along `f` with an error estimate, for decisions at a surface: central
+/// differences with steps `δ` and `2δ` (`δ` as in [`Model::surface_rate`]); the estimate is
+/// `|r_δ − r_2δ|` (four times the `O(δ²)` truncation error of `r_δ`) plus the rounding
+/// `4ε max|h|/δ`. Evaluates `h` directly, so it is meaningful whatever `surface_rate` does.
+pub(crate) fn rate_estimate<Md, const N: usize, const S: usize>(
+    model: &Md,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+    stats: &mut Stats,
+) -> (f64, f64)
+where
+    Md: Model<N, S>,
+{
+    let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+    let h = |d: f64| model.surface(i, t + d, &(x + f * d));
+    let (p1, m1, p2, m2) = (h(delta), h(-delta), h(2.0 * delta), h(-2.0 * delta));
+    stats.surface_evaluations += 4;
+    let r1 = (p1 - m1) / (2.0 * delta);
+    let r2 = (p2 - m2) / (4.0 * delta);
+    let scale = p1.abs().max(m1.abs()).max(p2.abs()).max(m2.abs());
+    (r1, (r1 - r2).abs() + 4.0 * f64::EPSILON * scale / delta)
+}

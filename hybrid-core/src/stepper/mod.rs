@@ -1,0 +1,69 @@
+//! One-step integrators behind one trait, with dense output for event location.
+//!
+//! A [`Stepper`] advances `x' = f(t, x)` by one attempted step and keeps what it needs to
+//! interpolate inside that step. Step-size control (for adaptive methods) lives in the driver,
+//! which reads the scaled error estimate of the attempt.
+
+mod dopri5;
+mod euler;
+mod rk4;
+
+pub use dopri5::DormandPrince;
+pub use euler::Euler;
+pub use rk4::Rk4;
+
+use crate::error::Error;
+use crate::model::State;
+
+/// The result of one attempted step from `(t, x)` with step `h`.
+#[derive(Clone, Copy, Debug)]
+pub struct Attempt<const N: usize> {
+    /// The state at `t + h`.
+    pub x: State<N>,
+    /// The field at `(t + h, x)` when the method computed it (first-same-as-last).
+    pub f: Option<State<N>>,
+    /// Scaled RMS norm of the local error estimate (`≤ 1` accepts); `0` for fixed-step methods.
+    pub error: f64,
+}
+
+/// A one-step method.
+pub trait Stepper<const N: usize> {
+    /// Order of the propagated solution.
+    fn order(&self) -> u32;
+
+    /// Whether the method estimates its local error (and so wants step-size control).
+    fn adaptive(&self) -> bool;
+
+    /// Attempts one step of size `h` from `(t, x)`, where `f0 = f(t, x)`. Afterwards
+    /// [`Stepper::interpolate`] gives the dense output over `[t, t + h]`.
+    fn attempt<F>(
+        &mut self,
+        field: &mut F,
+        t: f64,
+        x: &State<N>,
+        f0: &State<N>,
+        h: f64,
+    ) -> Result<Attempt<N>, Error>
+    where
+        F: FnMut(f64, &State<N>) -> Result<State<N>, Error>;
+
+    /// Dense output of the last attempt at `t + θ h`, `θ ∈ [0, 1]`.
+    fn interpolate(&self, theta: f64) -> State<N>;
+}
+
+/// Scaled RMS norm `sqrt(mean((e_i / (atol + rtol max(|a_i|, |b_i|)))²))` used by error control.
+pub fn scaled_norm<const N: usize>(
+    e: &State<N>,
+    a: &State<N>,
+    b: &State<N>,
+    atol: f64,
+    rtol: f64,
+) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..N {
+        let scale = atol + rtol * a[i].abs().max(b[i].abs());
+        let r = e[i] / scale;
+        sum += r * r;
+    }
+    (sum / N.max(1) as f64).sqrt()
+}

@@ -1,0 +1,244 @@
+//! Simulation output: samples, the event log, statistics, and CSV export.
+
+use crate::error::Error;
+use crate::model::State;
+use core::fmt::{self, Debug, Display};
+use std::io::Write;
+
+/// What moves the state: one mode's field, or a sliding motion along a surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion<M> {
+    /// The field of a mode.
+    Mode(M),
+    /// Filippov sliding on `surface` between the region modes `alpha` (on the side of the
+    /// surface given by `alpha_side`, `±1`) and `beta`, with the equivalent field
+    /// `v = r fα + (1 − r) fβ`, `r = fβn / (fβn − fαn)`.
+    Filippov {
+        /// The surface slid along.
+        surface: usize,
+        /// Mode on the `alpha_side` of the surface.
+        alpha: M,
+        /// Mode on the other side.
+        beta: M,
+        /// Sign of `h` in `alpha`'s region.
+        alpha_side: i8,
+    },
+    /// Sliding after a jump: the field of `mode` would cross the guard `surface` at once and
+    /// the reset maps the state to itself, so the state moves with the flow-then-reset limit
+    /// `v = ∂R/∂t + DR · f_mode` (a constrained motion such as a follower riding its cam).
+    Constrained {
+        /// The guard slid along.
+        surface: usize,
+        /// The mode whose field presses into the guard.
+        mode: M,
+        /// The guard's watched direction, as `±1`.
+        direction: i8,
+        /// Order of the contact: 1 when the field crosses the guard at a nonzero rate
+        /// (`dh/dt ≠ 0`), 2 when it is tangent and its curvature presses in
+        /// (`dh/dt = 0`, `d²h/dt² ≠ 0`: a position-level contact after an inelastic impact).
+        order: u8,
+    },
+}
+
+impl<M: Copy> Motion<M> {
+    /// The mode whose field the motion continues with when sliding ends in that mode's favour,
+    /// or the mode itself: for Filippov sliding the mode `alpha`.
+    pub fn base_mode(&self) -> M {
+        match *self {
+            Motion::Mode(m) => m,
+            Motion::Filippov { alpha, .. } => alpha,
+            Motion::Constrained { mode, .. } => mode,
+        }
+    }
+
+    /// Whether the motion is a sliding motion.
+    pub fn is_sliding(&self) -> bool {
+        !matches!(self, Motion::Mode(_))
+    }
+}
+
+impl<M: Debug> Display for Motion<M> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Motion::Mode(m) => write!(f, "{m:?}"),
+            Motion::Filippov {
+                surface,
+                alpha,
+                beta,
+                ..
+            } => write!(f, "sliding({alpha:?}|{beta:?} on {surface})"),
+            Motion::Constrained { surface, mode, .. } => {
+                write!(f, "constrained({mode:?} on {surface})")
+            }
+        }
+    }
+}
+
+/// A point of the trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<M, const N: usize> {
+    /// Time.
+    pub t: f64,
+    /// State.
+    pub x: State<N>,
+    /// Active motion.
+    pub motion: Motion<M>,
+}
+
+/// Kind of an event in the log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    /// A region surface crossed transversally: the mode changed, the state is continuous.
+    Crossing,
+    /// A guarded jump: the state was reset.
+    Jump,
+    /// Sliding along a surface started (Filippov, or constrained after a jump).
+    SlidingStart,
+    /// Sliding ended at a tangency (`r` reached 0 or 1, or the guard stopped being pressed).
+    SlidingEnd,
+    /// Both fields push away from the surface; the engine chose the mode on the positive side.
+    Repelling,
+    /// Events accumulated (Zeno); the time is the estimated accumulation time.
+    Zeno,
+}
+
+impl Display for EventKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            EventKind::Crossing => "crossing",
+            EventKind::Jump => "jump",
+            EventKind::SlidingStart => "sliding start",
+            EventKind::SlidingEnd => "sliding end",
+            EventKind::Repelling => "repelling",
+            EventKind::Zeno => "zeno",
+        })
+    }
+}
+
+/// One entry of the event log.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Event<M, const N: usize> {
+    /// Time of the event.
+    pub t: f64,
+    /// Surface involved.
+    pub surface: usize,
+    /// What happened.
+    pub kind: EventKind,
+    /// Motion before.
+    pub before: Motion<M>,
+    /// Motion after.
+    pub after: Motion<M>,
+    /// State after the event.
+    pub x: State<N>,
+}
+
+/// Counters of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Accepted steps (including steps cut short at an event).
+    pub steps_accepted: usize,
+    /// Steps rejected by error control.
+    pub steps_rejected: usize,
+    /// Evaluations of a mode's vector field (a sliding field costs two).
+    pub field_evaluations: usize,
+    /// Evaluations of a single switching function.
+    pub surface_evaluations: usize,
+    /// Entries in the event log.
+    pub events: usize,
+    /// Times the active motion changed.
+    pub mode_switches: usize,
+    /// Total time spent in sliding motions.
+    pub sliding_time: f64,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Termination<M, const N: usize> {
+    /// The final time was reached.
+    Completed,
+    /// Events accumulated at `time` (estimated from the geometric decay of the intervals
+    /// between the last events) and the model did not say how to continue.
+    Zeno {
+        /// Estimated accumulation time.
+        time: f64,
+        /// Surface on which the events accumulate.
+        surface: usize,
+        /// Mode of those events.
+        mode: M,
+        /// State at the last event.
+        x: State<N>,
+    },
+}
+
+/// The result of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory<M, const N: usize> {
+    /// Every accepted step (when `Options::save_steps`), starting with the initial point.
+    pub steps: Vec<Sample<M, N>>,
+    /// Dense-output samples at `Options::output_times`.
+    pub outputs: Vec<Sample<M, N>>,
+    /// The event log, in time order.
+    pub events: Vec<Event<M, N>>,
+    /// Counters.
+    pub stats: Stats,
+    /// The last point reached.
+    pub last: Sample<M, N>,
+    /// How the run ended.
+    pub termination: Termination<M, N>,
+}
+
+fn write_samples<M: Debug, const N: usize, W: Write>(
+    samples: &[Sample<M, N>],
+    writer: W,
+) -> Result<(), Error> {
+    let mut w = csv::Writer::from_writer(writer);
+    let mut header = vec!["t".to_string(), "motion".to_string()];
+    header.extend((0..N).map(|i| format!("x{i}")));
+    w.write_record(&header)?;
+    for s in samples {
+        let mut row = vec![format!("{:e}", s.t), s.motion.to_string()];
+        row.extend(s.x.iter().map(|v| format!("{v:e}")));
+        w.write_record(&row)?;
+    }
+    w.flush().map_err(|e| Error::Csv(e.to_string()))
+}
+
+impl<M: Copy + Debug, const N: usize> Trajectory<M, N> {
+    /// Writes the accepted steps as CSV: `t, motion, x0, …, x{N-1}`.
+    pub fn write_steps_csv<W: Write>(&self, writer: W) -> Result<(), Error> {
+        write_samples(&self.steps, writer)
+    }
+
+    /// Writes the output-time samples as CSV: `t, motion, x0, …, x{N-1}`.
+    pub fn write_outputs_csv<W: Write>(&self, writer: W) -> Result<(), Error> {
+        write_samples(&self.outputs, writer)
+    }
+
+    /// Writes the event log as CSV: `t, surface, kind, before, after, x0, …, x{N-1}`.
+    pub fn write_events_csv<W: Write>(&self, writer: W) -> Result<(), Error> {
+        let mut w = csv::Writer::from_writer(writer);
+        let mut header: Vec<String> = ["t", "surface", "kind", "before", "after"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        header.extend((0..N).map(|i| format!("x{i}")));
+        w.write_record(&header)?;
+        for e in &self.events {
+            let mut row = vec![
+                format!("{:e}", e.t),
+                e.surface.to_string(),
+                e.kind.to_string(),
+                e.before.to_string(),
+                e.after.to_string(),
+            ];
+            row.extend(e.x.iter().map(|v| format!("{v:e}")));
+            w.write_record(&row)?;
+        }
+        w.flush().map_err(|e| Error::Csv(e.to_string()))
+    }
+
+    /// Events of one kind.
+    pub fn events_of(&self, kind: EventKind) -> impl Iterator<Item = &Event<M, N>> {
+        self.events.iter().filter(move |e| e.kind == kind)
+    }
+}

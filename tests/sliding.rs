@@ -1,0 +1,208 @@
+//! Sliding motion: Filippov sliding on region surfaces, constrained sliding after a jump,
+//! chatter-freedom, and the seed's Algorithm 1.
+
+mod common;
+
+use common::*;
+use hybrid::nalgebra::vector;
+use hybrid::{simulate, EventKind, Motion, Options, SlidingMethod, Termination};
+
+#[test]
+fn attracting_surface_is_reached_exactly_and_held_with_o1_events() {
+    let opts = Options::default();
+    for horizon in [10.0, 1e3, 1e6] {
+        let traj = simulate(&Attracting, Side::Neg, 0.0, vector![-1.0], horizon, &opts).unwrap();
+        // Exactly one event: the sliding start at t = 1 (x' = +1 from x = −1).
+        assert_eq!(traj.events.len(), 1, "{:?}", traj.events);
+        let e = &traj.events[0];
+        assert_eq!(e.kind, EventKind::SlidingStart);
+        assert!((e.t - 1.0).abs() < 1e-12, "entry at {}", e.t);
+        // Filippov: r = 1/2, v = 0: the state stays at 0 exactly (projection).
+        assert_eq!(traj.last.x[0], 0.0);
+        assert!(matches!(traj.last.motion, Motion::Filippov { .. }));
+        assert!((traj.stats.sliding_time - (horizon - 1.0)).abs() < 1e-9 * horizon);
+        // Large steps along the surface: the step count does not grow with the horizon.
+        assert!(traj.stats.steps_accepted < 60, "{:?}", traj.stats);
+    }
+}
+
+#[test]
+fn filippov_2d_entry_sliding_and_tangential_exit_match_closed_form() {
+    let opts = Options {
+        rtol: 1e-12,
+        atol: 1e-12,
+        output_times: (0..=30).map(|k| f64::from(k) * 0.1).collect(),
+        ..Options::default()
+    };
+    let traj = simulate(&Filippov2d, Side::Pos, 0.0, vector![0.0, 1.0], 3.0, &opts).unwrap();
+    let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
+    let (entry, exit) = (&traj.events[0], &traj.events[1]);
+    assert!((entry.t - FILIPPOV_ENTRY).abs() < 1e-9, "entry {}", entry.t);
+    assert!(rel_err(&entry.x, &filippov_exact(FILIPPOV_ENTRY)) < 1e-9);
+    assert!((exit.t - FILIPPOV_EXIT).abs() < 1e-9, "exit {}", exit.t);
+    assert!(
+        rel_err(&exit.x, &filippov_exact(FILIPPOV_EXIT)) < 1e-9,
+        "{:?}",
+        exit.x
+    );
+    assert_eq!(exit.after, Motion::Mode(Side::Neg));
+    for s in &traj.outputs {
+        assert!(
+            rel_err(&s.x, &filippov_exact(s.t)) < 1e-9,
+            "t = {} x = {:?}",
+            s.t,
+            s.x
+        );
+        if s.t > FILIPPOV_ENTRY + 1e-6 && s.t < FILIPPOV_EXIT - 1e-6 {
+            // On the surface while sliding: held there by projection.
+            assert!(s.x[1].abs() < 1e-12, "drift {} at {}", s.x[1], s.t);
+        }
+    }
+    assert!(rel_err(&traj.last.x, &filippov_exact(3.0)) < 1e-9);
+    assert!((traj.stats.sliding_time - 0.75).abs() < 1e-9);
+}
+
+#[test]
+fn mode_switches_stay_bounded_while_naive_euler_chatters() {
+    let engine = Options::default();
+    let naive = Options::naive_euler(0.01);
+    let run = |opts: &Options, horizon: f64| {
+        simulate(
+            &Filippov2d,
+            Side::Pos,
+            0.0,
+            vector![0.0, 1.0],
+            horizon,
+            opts,
+        )
+        .unwrap()
+        .stats
+        .mode_switches
+    };
+    // Horizons inside the sliding interval (entry at 1, exit at 1.75): 1.05 → 1.5 is a tenfold
+    // longer sliding phase (0.05 → 0.5).
+    let (e_short, e_long) = (run(&engine, 1.05), run(&engine, 1.5));
+    let (n_short, n_long) = (run(&naive, 1.05), run(&naive, 1.5));
+    assert_eq!(e_short, 1);
+    assert_eq!(e_long, 1);
+    // Naive Euler switches at about every step while "sliding": ~5 vs ~50 switches.
+    assert!(n_short >= 4, "naive short {n_short}");
+    assert!(n_long >= 5 * n_short, "naive {n_short} → {n_long}");
+
+    // The 1-D attracting surface over a tenfold horizon: same picture.
+    let run1 = |opts: &Options, horizon: f64| {
+        simulate(&Attracting, Side::Neg, 0.0, vector![-1.0], horizon, opts)
+            .unwrap()
+            .stats
+            .mode_switches
+    };
+    assert_eq!(run1(&engine, 10.0), run1(&engine, 100.0));
+    let (a, b) = (run1(&naive, 10.0), run1(&naive, 100.0));
+    assert!(a > 100 && b > 9 * a, "naive {a} → {b}");
+}
+
+#[test]
+fn seed_algorithm_follows_the_sliding_motion_to_first_order() {
+    let opts = Options {
+        sliding: SlidingMethod::SeedBisection {
+            step: 1e-3,
+            halvings: 30,
+        },
+        ..Options::default()
+    };
+    let traj = simulate(&Filippov2d, Side::Pos, 0.0, vector![0.0, 1.0], 3.0, &opts).unwrap();
+    let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
+    // Forward Euler along the surface: first-order accurate, so the exit time is off by about
+    // the step.
+    let exit = &traj.events[1];
+    assert!((exit.t - FILIPPOV_EXIT).abs() < 3e-3, "exit {}", exit.t);
+    assert!(exit.x[1].abs() < 1e-6);
+    assert!(rel_err(&traj.last.x, &filippov_exact(3.0)) < 1e-2);
+}
+
+/// Closed-form landing time of the rod dropped from `y0` at rest: root of
+/// `y0 − g t²/2 − A sin ωt` on `[lo, hi]` by bisection to machine precision.
+fn landing_time(m: &RodOnFloor, y0: f64, lo: f64, hi: f64) -> f64 {
+    let gap = |t: f64| y0 - 0.5 * m.g * t * t - m.floor(t).0;
+    let (mut a, mut b) = (lo, hi);
+    assert!(gap(a) > 0.0 && gap(b) < 0.0);
+    for _ in 0..200 {
+        let c = 0.5 * (a + b);
+        if gap(c) > 0.0 {
+            a = c
+        } else {
+            b = c
+        }
+    }
+    0.5 * (a + b)
+}
+
+#[test]
+fn inelastic_impact_rides_the_floor_and_leaves_where_gravity_loses() {
+    let m = RodOnFloor {
+        g: 9.81,
+        a: 0.1,
+        omega: 20.0,
+    };
+    let y0 = 0.25;
+    let t_land = landing_time(&m, y0, 0.2, 0.29);
+    // Contact ends where sin ωt rises through g/(Aω²) in the next period.
+    let ratio = m.g / (m.a * m.omega * m.omega);
+    let t_leave = (2.0 * std::f64::consts::PI + ratio.asin()) / m.omega;
+    assert!(t_land < t_leave);
+    let opts = Options {
+        rtol: 1e-11,
+        atol: 1e-12,
+        output_times: (0..=40)
+            .map(|k| t_land + (t_leave - t_land) * f64::from(k) / 40.0)
+            .collect(),
+        ..Options::default()
+    };
+    let t_end = t_leave + 0.05;
+    let traj = simulate(&m, Free, 0.0, vector![y0, 0.0], t_end, &opts).unwrap();
+    assert_eq!(traj.termination, Termination::Completed);
+    let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            EventKind::Jump,
+            EventKind::SlidingStart,
+            EventKind::SlidingEnd
+        ],
+        "{:#?}",
+        traj.events
+    );
+    let (impact, ride, leave) = (&traj.events[0], &traj.events[1], &traj.events[2]);
+    assert!(
+        (impact.t - t_land).abs() < 1e-10,
+        "impact {} vs {}",
+        impact.t,
+        t_land
+    );
+    assert_eq!(ride.t, impact.t);
+    assert_eq!(ride.surface, 0);
+    assert!(
+        (leave.t - t_leave).abs() < 1e-9,
+        "leave {} vs {}",
+        leave.t,
+        t_leave
+    );
+    // While riding, the rod moves with the floor.
+    for s in traj.outputs.iter().skip(1) {
+        let (yf, vf, _) = m.floor(s.t);
+        assert!((s.x[0] - yf).abs() < 1e-9, "t {} gap {}", s.t, s.x[0] - yf);
+        assert!((s.x[1] - vf).abs() < 1e-9, "t {} rel {}", s.t, s.x[1] - vf);
+    }
+    // After leaving: free flight from the floor's state at t_leave.
+    let (yl, vl, _) = m.floor(t_leave);
+    let dt = t_end - t_leave;
+    let exact = vector![yl + vl * dt - 0.5 * m.g * dt * dt, vl - m.g * dt];
+    assert!(
+        rel_err(&traj.last.x, &exact) < 1e-8,
+        "{:?} vs {:?}",
+        traj.last.x,
+        exact
+    );
+}
