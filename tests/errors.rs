@@ -1,0 +1,434 @@
+//! Every error the engine returns, produced and asserted: typed, never a panic, naming the
+//! time, mode and state where it happened.
+
+mod common;
+
+use common::*;
+use hybrid::nalgebra::vector;
+use hybrid::{
+    simulate, Direction, Error, Method, Model, Options, SlidingMethod, State, Transition, Watch,
+};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Only;
+
+/// A one-mode, one-surface model assembled from closures, for provoking errors.
+struct Probe<F, H, R> {
+    field: F,
+    surface: H,
+    reset: R,
+}
+
+impl<F, H, R> Model<1, 1> for Probe<F, H, R>
+where
+    F: Fn(f64, f64) -> f64,
+    H: Fn(f64, f64) -> f64,
+    R: Fn(f64) -> f64,
+{
+    type Mode = Only;
+    fn field(&self, _m: Only, t: f64, x: &State<1>) -> State<1> {
+        vector![(self.field)(t, x[0])]
+    }
+    fn surface(&self, _i: usize, t: f64, x: &State<1>) -> f64 {
+        (self.surface)(t, x[0])
+    }
+    fn watch(&self, _m: Only, _i: usize) -> Watch {
+        Watch::Falling
+    }
+    fn transition(
+        &self,
+        _m: Only,
+        _i: usize,
+        _d: Direction,
+        _t: f64,
+        x: &State<1>,
+    ) -> Transition<Only, 1> {
+        Transition::Jump {
+            mode: Only,
+            state: vector![(self.reset)(x[0])],
+        }
+    }
+}
+
+fn probe<F, H, R>(field: F, surface: H, reset: R) -> Probe<F, H, R>
+where
+    F: Fn(f64, f64) -> f64,
+    H: Fn(f64, f64) -> f64,
+    R: Fn(f64) -> f64,
+{
+    Probe {
+        field,
+        surface,
+        reset,
+    }
+}
+
+fn no_surface(_t: f64, _x: f64) -> f64 {
+    1.0
+}
+
+#[test]
+fn non_finite_initial_state_and_bad_time_span() {
+    let err = simulate(
+        &Oscillator,
+        Side::Pos,
+        0.0,
+        vector![f64::NAN, 0.0],
+        1.0,
+        &Options::default(),
+    )
+    .unwrap_err();
+    match err {
+        Error::NonFiniteInitialState(at) => {
+            assert_eq!(at.t, 0.0);
+            assert_eq!(at.mode, "Pos");
+            assert!(at.state[0].is_nan());
+        }
+        e => panic!("{e:?}"),
+    }
+    for (t0, t1) in [(1.0, 0.0), (0.0, f64::INFINITY), (f64::NAN, 1.0)] {
+        let err = simulate(
+            &Oscillator,
+            Side::Pos,
+            t0,
+            vector![1.0, 0.0],
+            t1,
+            &Options::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(err, Error::InvalidTimeSpan { .. }), "{err:?}");
+    }
+}
+
+#[test]
+fn non_finite_parameter_is_named() {
+    let ball = BouncingBall {
+        g: 9.81,
+        e: f64::NAN,
+        rest: false,
+    };
+    let err = simulate(
+        &ball,
+        Ball::Flight,
+        0.0,
+        vector![1.0, 0.0],
+        1.0,
+        &Options::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, Error::NonFiniteParameter { name: "e", .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("`e`"));
+}
+
+#[test]
+fn invalid_options_are_rejected_by_name() {
+    let cases: Vec<(Options, &str)> = vec![
+        (
+            Options {
+                rtol: 0.0,
+                ..Options::default()
+            },
+            "rtol",
+        ),
+        (
+            Options {
+                rtol: 1e-16,
+                ..Options::default()
+            },
+            "rtol",
+        ),
+        (
+            Options {
+                rtol: f64::NAN,
+                ..Options::default()
+            },
+            "rtol",
+        ),
+        (
+            Options {
+                atol: -1.0,
+                ..Options::default()
+            },
+            "atol",
+        ),
+        (
+            Options {
+                h_init: Some(0.0),
+                ..Options::default()
+            },
+            "h_init",
+        ),
+        (
+            Options {
+                h_max: -1.0,
+                ..Options::default()
+            },
+            "h_max",
+        ),
+        (
+            Options {
+                h_min_relative: 0.5,
+                ..Options::default()
+            },
+            "h_min_relative",
+        ),
+        (
+            Options {
+                method: Method::Euler { step: 0.0 },
+                ..Options::default()
+            },
+            "method.step",
+        ),
+        (
+            Options {
+                method: Method::Rk4 { step: f64::NAN },
+                ..Options::default()
+            },
+            "method.step",
+        ),
+        (
+            Options {
+                sliding: SlidingMethod::SeedBisection {
+                    step: 0.1,
+                    halvings: 0,
+                },
+                ..Options::default()
+            },
+            "sliding.halvings",
+        ),
+        (
+            Options {
+                event_tol: 0.0,
+                ..Options::default()
+            },
+            "event_tol",
+        ),
+        (
+            Options {
+                surface_tol: -1.0,
+                ..Options::default()
+            },
+            "surface_tol",
+        ),
+        (
+            Options {
+                zeno_interval: 0.0,
+                ..Options::default()
+            },
+            "zeno_interval",
+        ),
+        (
+            Options {
+                double_crossing_samples: 1,
+                ..Options::default()
+            },
+            "double_crossing_samples",
+        ),
+        (
+            Options {
+                max_steps: 0,
+                ..Options::default()
+            },
+            "max_steps",
+        ),
+        (
+            Options {
+                output_times: vec![0.5, 0.2],
+                ..Options::default()
+            },
+            "output_times",
+        ),
+        (
+            Options {
+                output_times: vec![2.0],
+                ..Options::default()
+            },
+            "output_times",
+        ),
+    ];
+    for (opts, name) in cases {
+        let err = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 1.0, &opts).unwrap_err();
+        match err {
+            Error::InvalidOptions { option, .. } => assert_eq!(option, name),
+            e => panic!("{name}: {e:?}"),
+        }
+    }
+}
+
+#[test]
+fn non_finite_field_names_time_mode_and_state() {
+    let m = probe(
+        |t, _x| if t > 0.5 { f64::NAN } else { 1.0 },
+        no_surface,
+        |x| x,
+    );
+    let err = simulate(&m, Only, 0.0, vector![0.0], 1.0, &Options::default()).unwrap_err();
+    match err {
+        Error::NonFiniteField(at) => {
+            assert!(at.t > 0.5 && at.t <= 1.0, "{at}");
+            assert_eq!(at.mode, "Only");
+            assert_eq!(at.state.len(), 1);
+        }
+        e => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn non_finite_switching_function() {
+    let m = probe(
+        |_, _| 1.0,
+        |t, _| if t > 0.5 { f64::INFINITY } else { 1.0 },
+        |x| x,
+    );
+    let err = simulate(&m, Only, 0.0, vector![0.0], 1.0, &Options::default()).unwrap_err();
+    assert!(
+        matches!(err, Error::NonFiniteSurface { surface: 0, ref at } if at.t > 0.5),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn non_finite_reset() {
+    // x' = −1 from 1 reaches the guard x = 0 at t = 1, whose reset returns NaN.
+    let m = probe(|_, _| -1.0, |_, x| x, |_| f64::NAN);
+    let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &Options::default()).unwrap_err();
+    match err {
+        Error::NonFiniteReset { surface: 0, at } => assert!((at.t - 1.0).abs() < 1e-9, "{at}"),
+        e => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn step_size_underflow_at_a_blow_up() {
+    // x' = x² from 1 blows up at t = 1.
+    let m = probe(|_, x| x * x, no_surface, |x| x);
+    let opts = Options {
+        h_min_relative: 1e-10,
+        ..Options::default()
+    };
+    let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &opts).unwrap_err();
+    match err {
+        Error::StepSizeUnderflow { h, at } => {
+            assert!(h < 1e-10);
+            assert!((at.t - 1.0).abs() < 1e-6, "{at}");
+            assert!(at.state[0] > 1e5);
+        }
+        e => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn step_and_event_limits() {
+    let opts = Options {
+        max_steps: 5,
+        ..Options::default()
+    };
+    let err = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 100.0, &opts).unwrap_err();
+    assert!(matches!(err, Error::StepLimit { limit: 5, .. }), "{err:?}");
+
+    let opts = Options {
+        max_events: 3,
+        ..Options::default()
+    };
+    let err = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 100.0, &opts).unwrap_err();
+    match err {
+        // The fourth crossing, at 7π/2.
+        Error::EventLimit { limit: 3, at } => {
+            assert!((at.t - 3.5 * std::f64::consts::PI).abs() < 1e-6, "{at}")
+        }
+        e => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn an_endless_chain_of_jumps_at_one_instant_is_an_error() {
+    // The reset lifts the state by 1e-13 only, the field pulls it straight back across the
+    // guard: infinitely many jumps at t = 1.
+    let m = probe(|_, _| -1.0, |_, x| x, |x| x.max(0.0) + 1e-13);
+    let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &Options::default()).unwrap_err();
+    match err {
+        Error::EventLimit { limit: 100, at } => assert!((at.t - 1.0).abs() < 1e-9, "{at}"),
+        e => panic!("{e:?}"),
+    }
+}
+
+/// The rod of `RodOnFloor` whose reset is only defined up to `t = 0.3`.
+struct Fragile(RodOnFloor);
+
+impl Model<2, 1> for Fragile {
+    type Mode = Free;
+    fn field(&self, m: Free, t: f64, x: &State<2>) -> State<2> {
+        self.0.field(m, t, x)
+    }
+    fn surface(&self, i: usize, t: f64, x: &State<2>) -> f64 {
+        self.0.surface(i, t, x)
+    }
+    fn watch(&self, m: Free, i: usize) -> Watch {
+        self.0.watch(m, i)
+    }
+    fn transition(
+        &self,
+        m: Free,
+        i: usize,
+        d: Direction,
+        t: f64,
+        x: &State<2>,
+    ) -> Transition<Free, 2> {
+        if t > 0.3 {
+            Transition::None
+        } else {
+            self.0.transition(m, i, d, t, x)
+        }
+    }
+}
+
+#[test]
+fn reset_undefined_during_constrained_sliding() {
+    let m = Fragile(RodOnFloor {
+        g: 9.81,
+        a: 0.1,
+        omega: 20.0,
+    });
+    let err = simulate(&m, Free, 0.0, vector![0.25, 0.0], 0.4, &Options::default()).unwrap_err();
+    match err {
+        Error::ResetUndefined { surface: 0, at } => {
+            // Raised at a stage point or probe just past t = 0.3.
+            assert!(at.t > 0.29 && at.t < 0.33, "{at}");
+            assert!(at.mode.starts_with("constrained(Free"), "{at}");
+        }
+        e => panic!("{e:?}"),
+    }
+}
+
+struct Broken;
+
+impl std::io::Write for Broken {
+    fn write(&mut self, _buf: &[u8]) -> std::io::Result<usize> {
+        Err(std::io::Error::other("disk full"))
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Err(std::io::Error::other("disk full"))
+    }
+}
+
+#[test]
+fn csv_output_errors_are_typed() {
+    let traj = simulate(
+        &Oscillator,
+        Side::Pos,
+        0.0,
+        vector![1.0, 0.0],
+        1.0,
+        &Options::default(),
+    )
+    .unwrap();
+    let err = traj.write_steps_csv(Broken).unwrap_err();
+    assert!(
+        matches!(err, Error::Csv(ref m) if m.contains("disk full")),
+        "{err:?}"
+    );
+    assert!(traj.write_events_csv(Broken).is_err());
+}
