@@ -98,7 +98,10 @@ mod tests {
             let root = 0.739_085_133_215_160_6;
             assert!(br.left <= root + 1e-16 && br.right >= root - 1e-16);
             let g_right = br.right.cos() - br.right;
-            assert!(br.right - br.left <= 1e-14 || g_right == 0.0, "{method:?} {br:?}");
+            assert!(
+                br.right - br.left <= 1e-14 || g_right == 0.0,
+                "{method:?} {br:?}"
+            );
             assert!((br.left.cos() - br.left) > 0.0);
             assert!((br.right.cos() - br.right) <= 0.0);
         }
