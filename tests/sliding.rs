@@ -64,6 +64,83 @@ fn filippov_2d_entry_sliding_and_tangential_exit_match_closed_form() {
 }
 
 #[test]
+fn filippov_2d_exit_towards_the_mode_it_came_from() {
+    // From (0, −0.1) below: x₂ = −0.1 + t − t², x₁ = 2t reach the surface at
+    // tₑ = (1 − √0.6)/2; sliding x₁ = 2 − √((2 − x₁ₑ)² − 4(t − tₑ)) until x₁ = 1, where the
+    // field below turns tangent (r = 1) and the motion goes back below.
+    let te = (1.0 - 0.6f64.sqrt()) / 2.0;
+    let x1e = 2.0 * te;
+    let tx = te + ((2.0 - x1e).powi(2) - 1.0) / 4.0;
+    let opts = Options {
+        rtol: 1e-12,
+        atol: 1e-12,
+        ..Options::default()
+    };
+    let traj = simulate(&Filippov2d, Side::Neg, 0.0, vector![0.0, -0.1], 2.0, &opts).unwrap();
+    let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
+    assert!((traj.events[0].t - te).abs() < 1e-9);
+    assert!(
+        (traj.events[1].t - tx).abs() < 1e-9,
+        "{} vs {tx}",
+        traj.events[1].t
+    );
+    assert!((traj.events[1].x[0] - 1.0).abs() < 1e-9);
+    assert_eq!(traj.events[1].after, Motion::Mode(Side::Neg));
+    let s = 2.0 - tx;
+    let exact = vector![1.0 + 2.0 * s, -s * s];
+    assert!(rel_err(&traj.last.x, &exact) < 1e-9);
+}
+
+/// `x' = −1` for `x < 0`, `+1` for `x > 0`: both fields push away from `x = 0`.
+struct Repeller;
+
+impl hybrid::Model<1, 1> for Repeller {
+    type Mode = Side;
+    fn field(&self, mode: Side, _t: f64, _x: &hybrid::State<1>) -> hybrid::State<1> {
+        match mode {
+            Side::Neg => vector![-1.0],
+            Side::Pos => vector![1.0],
+        }
+    }
+    fn surface(&self, _i: usize, _t: f64, x: &hybrid::State<1>) -> f64 {
+        x[0]
+    }
+    fn watch(&self, _mode: Side, _i: usize) -> hybrid::Watch {
+        hybrid::Watch::Either
+    }
+    fn transition(
+        &self,
+        mode: Side,
+        _i: usize,
+        d: hybrid::Direction,
+        _t: f64,
+        _x: &hybrid::State<1>,
+    ) -> hybrid::Transition<Side, 1> {
+        region_switch(mode, d)
+    }
+}
+
+#[test]
+fn repelling_surface_is_reported_and_resolved_to_the_positive_side() {
+    for start in [Side::Neg, Side::Pos] {
+        let traj = simulate(
+            &Repeller,
+            start,
+            0.0,
+            vector![0.0],
+            1.0,
+            &Options::default(),
+        )
+        .unwrap();
+        assert_eq!(traj.events.len(), 1);
+        assert_eq!(traj.events[0].kind, EventKind::Repelling);
+        assert_eq!(traj.events[0].after, Motion::Mode(Side::Pos));
+        assert!((traj.last.x[0] - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn mode_switches_stay_bounded_while_naive_euler_chatters() {
     let engine = Options::default();
     let naive = Options::naive_euler(0.01);

@@ -179,7 +179,7 @@ where
             x: x0,
             f: State::zeros(),
             motion: Motion::Mode(mode),
-            sides: [1; S],
+            sides: [0; S],
             hs: [0.0; S],
             rates: [0.0; S],
             exits: [f64::INFINITY; 2],
@@ -796,6 +796,31 @@ where
         self.log(i, EventKind::Crossing, before)
     }
 
+    /// On region surface `i`, mode `m` moves into its own region (direction `d`, no
+    /// transition that way) while the mode across the surface moves away into its region too:
+    /// a repelling surface. Logs it and takes the mode on the positive side (`h > 0`).
+    fn repels(&mut self, i: usize, d: Direction, m: Md::Mode) -> Result<bool, Error> {
+        if !matches!(
+            self.model.transition(m, i, d, self.t, &self.x),
+            Transition::None
+        ) {
+            return Ok(false);
+        }
+        let beta = match self.model.transition(m, i, d.reverse(), self.t, &self.x) {
+            Transition::Switch(beta) if beta != m => beta,
+            _ => return Ok(false),
+        };
+        if self.contact(beta, i)?.map(|(dir, _)| dir) != Some(d.reverse()) {
+            return Ok(false);
+        }
+        let before = self.motion;
+        let positive = if d == Direction::Rising { m } else { beta };
+        self.motion = Motion::Mode(positive);
+        self.sides[i] = 1;
+        self.log(i, EventKind::Repelling, before)?;
+        Ok(true)
+    }
+
     /// Guarded jump on surface `i` from mode `m` to `mode` with reset state `state`.
     fn jump(
         &mut self,
@@ -1019,7 +1044,9 @@ where
             }
             let before = (self.motion, self.x, self.events.len());
             self.sides[i] = -d.sign() as i8;
-            self.cross(i, d)?;
+            if !self.repels(i, d, m)? {
+                self.cross(i, d)?;
+            }
             guard += 1;
             if guard > self.opt.max_events_per_instant {
                 return Err(Error::EventLimit {
