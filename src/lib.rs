@@ -1,1 +1,78 @@
+//! # hybrid
+//!
+//! Simulation of hybrid dynamical systems — modes with their own vector fields, switching
+//! surfaces, and jumps that reset the state — with chatter-free handling of sliding motion.
+//! This facade re-exports the engine ([`hybrid_core`]) and the [`model!`] macro; depend on it
+//! alone.
+//!
+//! See the README for the engine's semantics and options, and [`model!`] for the language.
+
 pub use hybrid_core::*;
+
+/// Declares a hybrid model. The block holds one model:
+///
+/// ```
+/// hybrid::model! {
+///     /// A ball bouncing on a floor with restitution `e`.
+///     pub model BouncingBall {
+///         /// Gravity.
+///         param g: f64 = 9.81;
+///         /// Restitution coefficient.
+///         param e: f64 = 0.8;
+///         state height, velocity;
+///         surface floor = height;
+///         mode Flight {
+///             d(height) = velocity;
+///             d(velocity) = -g;
+///             on floor falling => Flight { velocity = -e * velocity; }
+///             zeno floor => Rest { height = 0.0; velocity = 0.0; }
+///         }
+///         mode Rest {
+///             d(height) = 0.0;
+///             d(velocity) = 0.0;
+///         }
+///     }
+/// }
+///
+/// let ball = BouncingBall::default().with_e(0.5);
+/// let x0 = BouncingBall::state(1.0, 0.0);
+/// let traj = hybrid::simulate(&ball, BouncingBallMode::Flight, 0.0, x0, 3.0,
+///                             &hybrid::Options::default()).unwrap();
+/// assert_eq!(traj.last.motion, hybrid::Motion::Mode(BouncingBallMode::Rest));
+/// assert_eq!(traj.last.x[BouncingBall::HEIGHT], 0.0);
+/// ```
+///
+/// ## Items
+///
+/// | item | meaning |
+/// |---|---|
+/// | `param name: Type = default;` | a parameter: a public field of the model struct, with its default (`Default`) and a builder `with_name(value)`; `f64` parameters are checked for finiteness before a run; parameter types must be `Copy` |
+/// | `state a, b, c;` | state components, in state-vector order; `Model::A`, … are their indices and `Model::state(a, b, c)` builds a state vector |
+/// | `surface name = expr;` | a switching function `h(t, x)`; `Model::NAME` is its index |
+/// | `mode Name { ... }` | a mode: a variant of the generated enum `ModelMode` |
+/// | `mode Name where s < 0, r > 0 { ... }` | a region mode: active where the signs of the named surfaces are as given (`,` or `&&` between conditions); crossing one of them switches to the region mode on the other side, and the engine slides along the surface when both fields push into it |
+///
+/// Inside a mode:
+///
+/// | item | meaning |
+/// |---|---|
+/// | `let pat = expr;` | a local binding, visible to the items after it |
+/// | `d(state) = expr;` | the derivative of `state` (every state exactly once) |
+/// | `on surface rising => Target { state = expr; ... }` | a guarded jump when `surface` crosses zero upwards (`falling`, `either`), optionally `on surface falling if condition => ...`; the assignments are simultaneous (right-hand sides see the state before the jump) and unassigned states keep their values; the first jump whose direction and condition hold fires |
+/// | `zeno surface => Target { ... }` | how to continue when jumps on `surface` accumulate (Zeno): the mode and the state past the accumulation point |
+///
+/// Expressions are ordinary Rust over the states, the parameters, the time `t` and local
+/// bindings. Doc comments and attributes on the model and its items carry over to the generated
+/// items. Mistakes are compile errors pointing at the offending token (all of them at once):
+/// missing, duplicate or unknown derivatives; unknown states, surfaces, modes or directions;
+/// duplicate names; overlapping regions; unreachable jumps; a model without states or modes.
+///
+/// ## What it generates
+///
+/// For `model Name` with `N` states and `S` surfaces: `struct Name` (the parameters, `Clone`,
+/// `Debug`, `PartialEq`, `Default`), `enum NameMode` (`Clone`, `Copy`, `Debug`, `Display`,
+/// `PartialEq`, `Eq`, `Hash`), the index constants, `STATE_NAMES`, `SURFACE_NAMES`, `MODES`,
+/// `Name::state(..)`, `Name::mode_at(t, x)` for region models, and
+/// `impl hybrid::Model<N, S> for Name` as straight-line code: a `match` on the mode, the user's
+/// expressions inline, no allocation, no `dyn`.
+pub use hybrid_macros::model;

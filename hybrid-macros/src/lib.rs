@@ -1,1 +1,38 @@
-//! Procedural macros of the `hybrid` crate. The model DSL lands here (see the DSL issue).
+//! The `model!` macro of the [`hybrid`](https://docs.rs/hybrid) crate: a declarative block of
+//! parameters, states, switching surfaces and modes becomes a parameter struct, a mode enum and
+//! a statically dispatched implementation of `hybrid::Model`. See the `hybrid` crate docs for
+//! the language; use it through `hybrid::model!`.
+//!
+//! The pipeline is parse ([`parse`]) → check (`check`) → expand (`expand`), each in its own
+//! module; [`expand_model`] runs it on a `proc_macro2::TokenStream` so it is testable outside
+//! the compiler.
+
+mod ast;
+mod check;
+mod expand;
+mod parse;
+
+use proc_macro2::TokenStream;
+
+/// Runs the macro on `input`: the generated items, or the errors (every semantic error at
+/// once) followed by a fallback of the declarations.
+pub(crate) fn expand_model(input: TokenStream) -> TokenStream {
+    let def: ast::ModelDef = match syn::parse2(input) {
+        Ok(def) => def,
+        Err(e) => return e.to_compile_error(),
+    };
+    match check::check(&def) {
+        Ok(checked) => expand::expand(&checked),
+        Err(e) => {
+            let mut out = e.to_compile_error();
+            out.extend(expand::fallback(&def));
+            out
+        }
+    }
+}
+
+/// Declares a hybrid model; see the `hybrid` crate documentation for the language.
+#[proc_macro]
+pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
+    expand_model(input.into()).into()
+}

@@ -1,0 +1,91 @@
+//! The syntax tree of a `model!` block, as parsed (names unresolved).
+
+use proc_macro2::Span;
+use syn::{Attribute, Expr, Ident, Pat, Type, Visibility};
+
+/// `pub model Name { items }`.
+pub struct ModelDef {
+    pub attrs: Vec<Attribute>,
+    pub vis: Visibility,
+    pub name: Ident,
+    pub params: Vec<Param>,
+    pub states: Vec<StateDecl>,
+    pub surfaces: Vec<SurfaceDef>,
+    pub modes: Vec<ModeDef>,
+}
+
+/// `param name: Type = default;`
+pub struct Param {
+    pub attrs: Vec<Attribute>,
+    pub name: Ident,
+    pub ty: Type,
+    pub default: Expr,
+}
+
+/// One name of `state a, b, c;`.
+pub struct StateDecl {
+    pub attrs: Vec<Attribute>,
+    pub name: Ident,
+}
+
+/// `surface name = expr;`
+pub struct SurfaceDef {
+    pub attrs: Vec<Attribute>,
+    pub name: Ident,
+    pub expr: Expr,
+}
+
+/// `mode Name [where cond, ...] { body }`
+pub struct ModeDef {
+    pub attrs: Vec<Attribute>,
+    pub name: Ident,
+    pub region: Vec<Condition>,
+    pub body: Vec<BodyItem>,
+}
+
+/// `surface < 0` or `surface > 0` in a `where` clause.
+pub struct Condition {
+    pub surface: Ident,
+    pub positive: bool,
+    pub span: Span,
+}
+
+/// An item of a mode's body.
+pub enum BodyItem {
+    /// `let pat = expr;`
+    Let(Binding),
+    /// `d(state) = expr;`
+    Derivative { state: Ident, expr: Expr },
+    /// `on surface direction [if guard] => Target { resets }`
+    Jump(JumpDef),
+    /// `zeno surface => Target { resets }`
+    Zeno(ZenoDef),
+}
+
+/// `let pat = expr;`
+pub struct Binding {
+    pub pat: Pat,
+    pub expr: Expr,
+}
+
+/// A guarded jump.
+pub struct JumpDef {
+    pub surface: Ident,
+    pub direction: Ident,
+    pub guard: Option<Expr>,
+    pub target: Ident,
+    pub resets: Vec<ResetItem>,
+}
+
+/// What happens at a Zeno point of a surface.
+pub struct ZenoDef {
+    pub surface: Ident,
+    pub target: Ident,
+    pub resets: Vec<ResetItem>,
+}
+
+/// An item of a reset block: `let pat = expr;` or `state = expr;`.
+pub enum ResetItem {
+    Let(Binding),
+    Assign { state: Ident, expr: Expr },
+}

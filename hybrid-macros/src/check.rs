@@ -1,0 +1,368 @@
+//! Semantic checks: resolves names to indices and collects every mistake as a `syn::Error`
+//! spanned on the offending token, so one build reports all of them.
+
+use crate::ast::*;
+use proc_macro2::Span;
+use std::collections::HashMap;
+use syn::{Error, Ident};
+
+/// Crossing directions a jump reacts to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dir {
+    Rising,
+    Falling,
+    Either,
+}
+
+impl Dir {
+    fn overlaps(self, other: Dir) -> bool {
+        self == Dir::Either || other == Dir::Either || self == other
+    }
+}
+
+/// A checked model: the parsed definition plus resolved indices.
+pub struct Checked<'a> {
+    pub def: &'a ModelDef,
+    pub modes: Vec<CheckedMode<'a>>,
+}
+
+/// A checked mode.
+pub struct CheckedMode<'a> {
+    pub def: &'a ModeDef,
+    /// `(surface index, positive side)` of each region condition.
+    pub region: Vec<(usize, bool)>,
+    /// Index into the state list of every `d(state)` item, in body order.
+    pub derivatives: Vec<usize>,
+    pub jumps: Vec<CheckedJump<'a>>,
+    pub zenos: Vec<CheckedZeno<'a>>,
+}
+
+/// A checked jump.
+pub struct CheckedJump<'a> {
+    pub def: &'a JumpDef,
+    pub surface: usize,
+    pub direction: Dir,
+    pub target: usize,
+    /// State index of every assignment of the reset, in order (`None` for `let`).
+    pub resets: Vec<Option<usize>>,
+}
+
+/// A checked Zeno clause.
+pub struct CheckedZeno<'a> {
+    pub def: &'a ZenoDef,
+    pub surface: usize,
+    pub target: usize,
+    pub resets: Vec<Option<usize>>,
+}
+
+/// Names the generated code uses for its own bindings.
+const RESERVED: &[&str] = &["t"];
+
+struct Ctx {
+    errors: Vec<Error>,
+}
+
+impl Ctx {
+    fn error(&mut self, span: Span, message: impl std::fmt::Display) {
+        self.errors.push(Error::new(span, message));
+    }
+}
+
+fn index_of(names: &[&Ident], name: &Ident) -> Option<usize> {
+    names.iter().position(|n| *n == name)
+}
+
+/// Checks `def`; on failure returns every error combined into one.
+pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
+    let mut cx = Ctx { errors: Vec::new() };
+    let states: Vec<&Ident> = def.states.iter().map(|s| &s.name).collect();
+    let surfaces: Vec<&Ident> = def.surfaces.iter().map(|s| &s.name).collect();
+    let modes: Vec<&Ident> = def.modes.iter().map(|m| &m.name).collect();
+
+    if def.states.is_empty() {
+        cx.error(
+            def.name.span(),
+            format!(
+                "model `{}` declares no state: add `state name, ...;`",
+                def.name
+            ),
+        );
+    }
+    if def.modes.is_empty() {
+        cx.error(
+            def.name.span(),
+            format!(
+                "model `{}` declares no mode: add `mode Name {{ ... }}`",
+                def.name
+            ),
+        );
+    }
+
+    // Duplicate and reserved names across every namespace.
+    let mut seen: HashMap<String, &'static str> = HashMap::new();
+    let all = def
+        .params
+        .iter()
+        .map(|p| (&p.name, "parameter"))
+        .chain(def.states.iter().map(|s| (&s.name, "state")))
+        .chain(def.surfaces.iter().map(|s| (&s.name, "surface")))
+        .chain(def.modes.iter().map(|m| (&m.name, "mode")));
+    for (name, kind) in all {
+        let text = name.to_string();
+        if kind != "mode" && (RESERVED.contains(&text.as_str()) || text.starts_with("__")) {
+            cx.error(
+                name.span(),
+                format!("`{text}` is reserved (`t` is the time): choose another {kind} name"),
+            );
+        }
+        if let Some(previous) = seen.get(&text) {
+            cx.error(
+                name.span(),
+                format!("duplicate name `{text}`: already declared as a {previous}"),
+            );
+        } else {
+            seen.insert(text, kind);
+        }
+    }
+
+    let mut checked_modes = Vec::new();
+    for mode in &def.modes {
+        checked_modes.push(check_mode(&mut cx, mode, &states, &surfaces, &modes));
+    }
+
+    // Two region modes whose patterns can hold at once claim the same region.
+    for (j, b) in checked_modes.iter().enumerate() {
+        if b.region.is_empty() {
+            continue;
+        }
+        for a in &checked_modes[..j] {
+            if a.region.is_empty() {
+                continue;
+            }
+            let disjoint = a
+                .region
+                .iter()
+                .any(|(s, pos)| b.region.iter().any(|(s2, pos2)| s == s2 && pos != pos2));
+            if !disjoint {
+                cx.error(
+                    b.def.name.span(),
+                    format!(
+                        "modes `{}` and `{}` claim the same sign pattern: some state satisfies \
+                         both `where` clauses",
+                        a.def.name, b.def.name
+                    ),
+                );
+            }
+        }
+    }
+
+    match cx.errors.into_iter().reduce(|mut a, b| {
+        a.combine(b);
+        a
+    }) {
+        Some(e) => Err(e),
+        None => Ok(Checked {
+            def,
+            modes: checked_modes,
+        }),
+    }
+}
+
+fn check_resets(cx: &mut Ctx, resets: &[ResetItem], states: &[&Ident]) -> Vec<Option<usize>> {
+    let mut assigned: Vec<&Ident> = Vec::new();
+    let mut out = Vec::new();
+    for item in resets {
+        match item {
+            ResetItem::Let(_) => out.push(None),
+            ResetItem::Assign { state, .. } => {
+                let idx = index_of(states, state);
+                if idx.is_none() {
+                    cx.error(state.span(), format!("reset of unknown state `{state}`"));
+                }
+                if assigned.contains(&state) {
+                    cx.error(state.span(), format!("state `{state}` is reset twice"));
+                }
+                assigned.push(state);
+                out.push(idx);
+            }
+        }
+    }
+    out
+}
+
+fn check_mode<'a>(
+    cx: &mut Ctx,
+    mode: &'a ModeDef,
+    states: &[&Ident],
+    surfaces: &[&Ident],
+    modes: &[&Ident],
+) -> CheckedMode<'a> {
+    let mut region = Vec::new();
+    for cond in &mode.region {
+        match index_of(surfaces, &cond.surface) {
+            None => cx.error(
+                cond.surface.span(),
+                format!("`{}` in a `where` clause is not a surface", cond.surface),
+            ),
+            Some(s) => {
+                if region.iter().any(|(r, _)| *r == s) {
+                    cx.error(
+                        cond.span,
+                        format!(
+                            "surface `{}` appears twice in this `where` clause",
+                            cond.surface
+                        ),
+                    );
+                } else {
+                    region.push((s, cond.positive));
+                }
+            }
+        }
+    }
+
+    let mut derivatives = Vec::new();
+    let mut given: Vec<Option<&Ident>> = vec![None; states.len()];
+    let mut jumps: Vec<CheckedJump<'a>> = Vec::new();
+    let mut zenos: Vec<CheckedZeno<'a>> = Vec::new();
+    for item in &mode.body {
+        match item {
+            BodyItem::Let(_) => {}
+            BodyItem::Derivative { state, .. } => match index_of(states, state) {
+                None => cx.error(
+                    state.span(),
+                    format!("derivative of unknown state `{state}`"),
+                ),
+                Some(i) => {
+                    if given[i].is_some() {
+                        cx.error(
+                            state.span(),
+                            format!(
+                                "mode `{}` gives the derivative of `{state}` twice",
+                                mode.name
+                            ),
+                        );
+                    }
+                    given[i] = Some(state);
+                    derivatives.push(i);
+                }
+            },
+            BodyItem::Jump(jump) => {
+                let surface = index_of(surfaces, &jump.surface);
+                if surface.is_none() {
+                    cx.error(
+                        jump.surface.span(),
+                        format!("jump on unknown surface `{}`", jump.surface),
+                    );
+                }
+                let direction = match jump.direction.to_string().as_str() {
+                    "rising" => Some(Dir::Rising),
+                    "falling" => Some(Dir::Falling),
+                    "either" => Some(Dir::Either),
+                    other => {
+                        cx.error(
+                            jump.direction.span(),
+                            format!(
+                                "unknown direction `{other}`: expected `rising`, `falling` or \
+                                 `either`"
+                            ),
+                        );
+                        None
+                    }
+                };
+                let target = index_of(modes, &jump.target);
+                if target.is_none() {
+                    cx.error(
+                        jump.target.span(),
+                        format!("jump to unknown mode `{}`", jump.target),
+                    );
+                }
+                let resets = check_resets(cx, &jump.resets, states);
+                if let (Some(s), Some(d), Some(target)) = (surface, direction, target) {
+                    if region.iter().any(|(r, _)| *r == s) {
+                        cx.error(
+                            jump.surface.span(),
+                            format!(
+                                "surface `{}` bounds the region of mode `{}` and cannot also \
+                                 be one of its guards",
+                                jump.surface, mode.name
+                            ),
+                        );
+                    }
+                    if let Some(earlier) = jumps.iter().find(|j| {
+                        j.surface == s && j.def.guard.is_none() && j.direction.overlaps(d)
+                    }) {
+                        cx.error(
+                            jump.surface.span(),
+                            format!(
+                                "unreachable jump: the earlier unguarded jump on `{}` ({}) \
+                                 always fires first",
+                                jump.surface, earlier.def.direction
+                            ),
+                        );
+                    }
+                    jumps.push(CheckedJump {
+                        def: jump,
+                        surface: s,
+                        direction: d,
+                        target,
+                        resets,
+                    });
+                }
+            }
+            BodyItem::Zeno(zeno) => {
+                let surface = index_of(surfaces, &zeno.surface);
+                if surface.is_none() {
+                    cx.error(
+                        zeno.surface.span(),
+                        format!("`zeno` on unknown surface `{}`", zeno.surface),
+                    );
+                }
+                let target = index_of(modes, &zeno.target);
+                if target.is_none() {
+                    cx.error(
+                        zeno.target.span(),
+                        format!("`zeno` continues in unknown mode `{}`", zeno.target),
+                    );
+                }
+                let resets = check_resets(cx, &zeno.resets, states);
+                if let (Some(s), Some(target)) = (surface, target) {
+                    if zenos.iter().any(|z| z.surface == s) {
+                        cx.error(
+                            zeno.surface.span(),
+                            format!("a second `zeno` clause for surface `{}`", zeno.surface),
+                        );
+                    }
+                    zenos.push(CheckedZeno {
+                        def: zeno,
+                        surface: s,
+                        target,
+                        resets,
+                    });
+                }
+            }
+        }
+    }
+    let missing: Vec<String> = states
+        .iter()
+        .zip(&given)
+        .filter(|(_, g)| g.is_none())
+        .map(|(s, _)| format!("`{s}`"))
+        .collect();
+    if !missing.is_empty() {
+        cx.error(
+            mode.name.span(),
+            format!(
+                "mode `{}` lacks the derivative of {}: add `d(state) = ...;`",
+                mode.name,
+                missing.join(", ")
+            ),
+        );
+    }
+    CheckedMode {
+        def: mode,
+        region,
+        derivatives,
+        jumps,
+        zenos,
+    }
+}

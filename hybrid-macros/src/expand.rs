@@ -1,0 +1,554 @@
+//! Code generation: a checked model → the parameter struct, the mode enum, named indices, and
+//! the `hybrid::Model` implementation as straight-line code with `match` on the mode.
+//!
+//! Every path is absolute through the facade (`::hybrid::…`), so the generated code compiles
+//! for a user who depends only on `hybrid`. User expressions are spliced with their own spans,
+//! so a type error points at the user's expression.
+
+use crate::ast::*;
+use crate::check::{Checked, CheckedMode, Dir};
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote, quote_spanned};
+use syn::spanned::Spanned;
+use syn::{Ident, Type};
+
+fn upper(name: &Ident) -> Ident {
+    Ident::new(&name.to_string().to_uppercase(), name.span())
+}
+
+fn mode_enum(def: &ModelDef) -> Ident {
+    format_ident!("{}Mode", def.name)
+}
+
+fn is_f64(ty: &Type) -> bool {
+    matches!(ty, Type::Path(p) if p.qself.is_none() && p.path.is_ident("f64"))
+}
+
+/// `let name: Ty = self.name;` for every parameter and `let state: f64 = x[i];` for every
+/// state, shared by every generated function that evaluates user expressions.
+fn bindings(def: &ModelDef) -> TokenStream {
+    let params = def.params.iter().map(|p| {
+        let (name, ty) = (&p.name, &p.ty);
+        quote_spanned! {name.span()=> let #name: #ty = self.#name; }
+    });
+    let states = def.states.iter().enumerate().map(|(i, s)| {
+        let name = &s.name;
+        quote! { let #name: f64 = __x[#i]; }
+    });
+    quote! { #(#params)* #(#states)* }
+}
+
+fn binding(b: &Binding) -> TokenStream {
+    let (pat, expr) = (&b.pat, &b.expr);
+    quote_spanned! {expr.span()=> let #pat = #expr; }
+}
+
+/// The statements of a reset block, ending with `__hybrid_next`, the state after the reset.
+/// All right-hand sides see the values before the reset (assignments are simultaneous).
+fn reset_block(n: usize, items: &[ResetItem], targets: &[Option<usize>]) -> TokenStream {
+    let mut stmts = Vec::new();
+    let mut writes = Vec::new();
+    for (k, (item, target)) in items.iter().zip(targets).enumerate() {
+        match (item, target) {
+            (ResetItem::Let(b), _) => stmts.push(binding(b)),
+            (ResetItem::Assign { expr, .. }, Some(i)) => {
+                let tmp = format_ident!("__hybrid_reset_{}", k);
+                stmts.push(quote_spanned! {expr.span()=> let #tmp: f64 = #expr; });
+                writes.push(quote! { __hybrid_next[#i] = #tmp; });
+            }
+            (ResetItem::Assign { .. }, None) => {}
+        }
+    }
+    quote! {
+        #(#stmts)*
+        let mut __hybrid_next: ::hybrid::State<#n> = *__x;
+        #(#writes)*
+    }
+}
+
+fn field_arm(enum_name: &Ident, n: usize, def: &ModelDef, mode: &CheckedMode) -> TokenStream {
+    let name = &mode.def.name;
+    let mut stmts = Vec::new();
+    let mut deriv = mode.derivatives.iter();
+    for item in &mode.def.body {
+        match item {
+            BodyItem::Let(b) => stmts.push(binding(b)),
+            BodyItem::Derivative { expr, .. } => {
+                let i = *deriv.next().expect("one index per derivative");
+                let tmp = format_ident!("__hybrid_d{}", i);
+                stmts.push(quote_spanned! {expr.span()=> let #tmp: f64 = #expr; });
+            }
+            BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
+        }
+    }
+    let components = (0..def.states.len()).map(|i| format_ident!("__hybrid_d{}", i));
+    quote! {
+        #enum_name::#name => {
+            #(#stmts)*
+            ::hybrid::State::<#n>::from([#(#components),*])
+        }
+    }
+}
+
+fn direction_test(d: Dir) -> TokenStream {
+    match d {
+        Dir::Rising => quote! { __direction == ::hybrid::Direction::Rising },
+        Dir::Falling => quote! { __direction == ::hybrid::Direction::Falling },
+        Dir::Either => quote! { true },
+    }
+}
+
+fn transition_arm(
+    enum_name: &Ident,
+    n: usize,
+    checked: &Checked,
+    mode: &CheckedMode,
+) -> TokenStream {
+    let name = &mode.def.name;
+    let mut arms = Vec::new();
+    for s in 0..checked.def.surfaces.len() {
+        let jumps: Vec<_> = mode.jumps.iter().filter(|j| j.surface == s).collect();
+        if !jumps.is_empty() {
+            let tries = jumps.iter().map(|j| {
+                let dir = direction_test(j.direction);
+                let guard = match &j.def.guard {
+                    Some(g) => quote_spanned! {g.span()=> && { let __hybrid_guard: bool = #g; __hybrid_guard } },
+                    None => quote! {},
+                };
+                let target = &checked.def.modes[j.target].name;
+                let reset = reset_block(n, &j.def.resets, &j.resets);
+                quote! {
+                    if #dir #guard {
+                        #reset
+                        return ::hybrid::Transition::Jump {
+                            mode: #enum_name::#target,
+                            state: __hybrid_next,
+                        };
+                    }
+                }
+            });
+            arms.push(quote! { #s => { #(#tries)* ::hybrid::Transition::None } });
+        } else if mode.region.iter().any(|(r, _)| *r == s) {
+            arms.push(quote! {
+                #s => match self.region_after(t, __x, #s, __direction) {
+                    ::core::option::Option::Some(next) if next != __mode => {
+                        ::hybrid::Transition::Switch(next)
+                    }
+                    _ => ::hybrid::Transition::None,
+                }
+            });
+        }
+    }
+    quote! {
+        #enum_name::#name => match __surface {
+            #(#arms)*
+            _ => ::hybrid::Transition::None,
+        }
+    }
+}
+
+fn watch_arm(enum_name: &Ident, checked: &Checked, mode: &CheckedMode) -> TokenStream {
+    let name = &mode.def.name;
+    let mut arms = Vec::new();
+    for s in 0..checked.def.surfaces.len() {
+        let mut rising = false;
+        let mut falling = false;
+        for j in mode.jumps.iter().filter(|j| j.surface == s) {
+            rising |= j.direction != Dir::Falling;
+            falling |= j.direction != Dir::Rising;
+        }
+        if mode.region.iter().any(|(r, _)| *r == s) {
+            rising = true;
+            falling = true;
+        }
+        let watch = match (rising, falling) {
+            (true, true) => quote! { Either },
+            (true, false) => quote! { Rising },
+            (false, true) => quote! { Falling },
+            (false, false) => continue,
+        };
+        arms.push(quote! { #s => ::hybrid::Watch::#watch, });
+    }
+    quote! {
+        #enum_name::#name => match __surface {
+            #(#arms)*
+            _ => ::hybrid::Watch::Ignore,
+        }
+    }
+}
+
+fn zeno_arm(
+    enum_name: &Ident,
+    n: usize,
+    checked: &Checked,
+    mode: &CheckedMode,
+) -> Option<TokenStream> {
+    if mode.zenos.is_empty() {
+        return None;
+    }
+    let name = &mode.def.name;
+    let arms = mode.zenos.iter().map(|z| {
+        let s = z.surface;
+        let target = &checked.def.modes[z.target].name;
+        let reset = reset_block(n, &z.def.resets, &z.resets);
+        quote! {
+            #s => {
+                #reset
+                ::core::option::Option::Some((#enum_name::#target, __hybrid_next))
+            }
+        }
+    });
+    Some(quote! {
+        #enum_name::#name => match __surface {
+            #(#arms)*
+            _ => ::core::option::Option::None,
+        }
+    })
+}
+
+/// Region lookup: the mode whose `where` clause holds when surface `flipped` is on the side
+/// `direction` leads to and every other region surface has its sign at `(t, x)`.
+fn region_fns(checked: &Checked, n: usize) -> TokenStream {
+    let def = checked.def;
+    let enum_name = mode_enum(def);
+    let s_count = def.surfaces.len();
+    let tests = checked
+        .modes
+        .iter()
+        .filter(|m| !m.region.is_empty())
+        .map(|m| {
+            let name = &m.def.name;
+            let conds = m.region.iter().map(|(s, pos)| {
+                if *pos {
+                    quote! { positive[#s] }
+                } else {
+                    quote! { !positive[#s] }
+                }
+            });
+            quote! {
+                if #(#conds)&&* {
+                    return ::core::option::Option::Some(#enum_name::#name);
+                }
+            }
+        });
+    let tests: Vec<_> = tests.collect();
+    let region_surfaces: Vec<usize> = (0..s_count)
+        .filter(|s| {
+            checked
+                .modes
+                .iter()
+                .any(|m| m.region.iter().any(|(r, _)| r == s))
+        })
+        .collect();
+    quote! {
+        /// The region mode whose `where` clause holds at `(t, x)` (a surface at exactly zero
+        /// counts as positive), or `None` where no region mode is declared.
+        pub fn mode_at(&self, t: f64, x: &::hybrid::State<#n>) -> ::core::option::Option<#enum_name> {
+            self.region_with(t, x, ::core::option::Option::None)
+        }
+
+        /// The region mode entered when surface `flipped` is crossed in `direction` at
+        /// `(t, x)`.
+        fn region_after(
+            &self,
+            t: f64,
+            x: &::hybrid::State<#n>,
+            flipped: usize,
+            direction: ::hybrid::Direction,
+        ) -> ::core::option::Option<#enum_name> {
+            self.region_with(t, x, ::core::option::Option::Some((flipped, direction)))
+        }
+
+        #[allow(unused_mut, unused_variables)]
+        fn region_with(
+            &self,
+            t: f64,
+            x: &::hybrid::State<#n>,
+            flipped: ::core::option::Option<(usize, ::hybrid::Direction)>,
+        ) -> ::core::option::Option<#enum_name> {
+            let mut positive = [false; #s_count];
+            #(
+                positive[#region_surfaces] =
+                    <Self as ::hybrid::Model<#n, #s_count>>::surface(self, #region_surfaces, t, x) >= 0.0;
+            )*
+            if let ::core::option::Option::Some((s, d)) = flipped {
+                positive[s] = d == ::hybrid::Direction::Rising;
+            }
+            #(#tests)*
+            ::core::option::Option::None
+        }
+    }
+}
+
+/// The parameter struct, the mode enum and their inherent items; shared by the full expansion
+/// and the fallback emitted beside errors.
+fn declarations(def: &ModelDef) -> TokenStream {
+    let vis = &def.vis;
+    let name = &def.name;
+    let attrs = &def.attrs;
+    let enum_name = mode_enum(def);
+    let n = def.states.len();
+    let fields = def.params.iter().map(|p| {
+        let (attrs, pname, ty) = (&p.attrs, &p.name, &p.ty);
+        quote! { #(#attrs)* pub #pname: #ty, }
+    });
+    let defaults = def.params.iter().map(|p| {
+        let (pname, expr) = (&p.name, &p.default);
+        quote_spanned! {expr.span()=> #pname: #expr, }
+    });
+    let builders = def.params.iter().map(|p| {
+        let (pname, ty) = (&p.name, &p.ty);
+        let with = format_ident!("with_{}", pname);
+        let doc = format!("Returns the model with `{pname}` set to `value`.");
+        quote! {
+            #[doc = #doc]
+            #[must_use]
+            pub fn #with(mut self, value: #ty) -> Self {
+                self.#pname = value;
+                self
+            }
+        }
+    });
+    let variants = def.modes.iter().map(|m| {
+        let (attrs, mname) = (&m.attrs, &m.name);
+        quote! { #(#attrs)* #mname, }
+    });
+    let display = def.modes.iter().map(|m| {
+        let mname = &m.name;
+        let text = mname.to_string();
+        quote! { #enum_name::#mname => #text, }
+    });
+    let state_consts = def.states.iter().enumerate().map(|(i, s)| {
+        let c = upper(&s.name);
+        let attrs = &s.attrs;
+        let doc = format!("Index of state `{}` in the state vector.", s.name);
+        quote! { #(#attrs)* #[doc = #doc] pub const #c: usize = #i; }
+    });
+    let surface_consts = def.surfaces.iter().enumerate().map(|(i, s)| {
+        let c = upper(&s.name);
+        let attrs = &s.attrs;
+        let doc = format!("Index of surface `{}`.", s.name);
+        quote! { #(#attrs)* #[doc = #doc] pub const #c: usize = #i; }
+    });
+    let state_names = def.states.iter().map(|s| s.name.to_string());
+    let surface_names = def.surfaces.iter().map(|s| s.name.to_string());
+    let mode_names = def.modes.iter().map(|m| &m.name);
+    let s_count = def.surfaces.len();
+    let m_count = def.modes.len();
+    let args = def.states.iter().map(|s| &s.name);
+    let args2 = args.clone();
+    let enum_doc = format!("Modes of [`{name}`].");
+    // Without parameters the model is a unit struct, usable as a value.
+    let (body, value) = if def.params.is_empty() {
+        (quote! { ; }, quote! { #name })
+    } else {
+        (
+            quote! { { #(#fields)* } },
+            quote! { #name { #(#defaults)* } },
+        )
+    };
+    quote! {
+        #(#attrs)*
+        #[derive(Clone, Debug, PartialEq)]
+        #vis struct #name #body
+
+        impl ::core::default::Default for #name {
+            fn default() -> Self {
+                #value
+            }
+        }
+
+        #[doc = #enum_doc]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #vis enum #enum_name {
+            #(#variants)*
+        }
+
+        impl ::core::fmt::Display for #enum_name {
+            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+                f.write_str(match self { #(#display)* })
+            }
+        }
+
+        impl #name {
+            #(#state_consts)*
+            #(#surface_consts)*
+            /// State names, in state-vector order.
+            pub const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
+            /// Surface names, in index order.
+            pub const SURFACE_NAMES: [&'static str; #s_count] = [#(#surface_names),*];
+            /// Every mode, in declaration order.
+            pub const MODES: [#enum_name; #m_count] = [#(#enum_name::#mode_names),*];
+
+            /// The state vector from its components, by name.
+            #[allow(clippy::too_many_arguments)]
+            pub fn state(#(#args: f64),*) -> ::hybrid::State<#n> {
+                ::hybrid::State::<#n>::from([#(#args2),*])
+            }
+
+            #(#builders)*
+        }
+    }
+}
+
+/// The full expansion of a checked model.
+pub fn expand(checked: &Checked) -> TokenStream {
+    let def = checked.def;
+    let name = &def.name;
+    let enum_name = mode_enum(def);
+    let n = def.states.len();
+    let s_count = def.surfaces.len();
+    let bind = bindings(def);
+    let field_arms = checked
+        .modes
+        .iter()
+        .map(|m| field_arm(&enum_name, n, def, m));
+    let surface_arms = def.surfaces.iter().enumerate().map(|(i, s)| {
+        let expr = &s.expr;
+        quote_spanned! {expr.span()=> #i => { let __hybrid_h: f64 = #expr; __hybrid_h } }
+    });
+    let watch_arms = checked
+        .modes
+        .iter()
+        .map(|m| watch_arm(&enum_name, checked, m));
+    let transition_arms = checked
+        .modes
+        .iter()
+        .map(|m| transition_arm(&enum_name, n, checked, m));
+    let zeno_arms: Vec<_> = checked
+        .modes
+        .iter()
+        .filter_map(|m| zeno_arm(&enum_name, n, checked, m))
+        .collect();
+    let at_zeno = if zeno_arms.is_empty() {
+        quote! {}
+    } else {
+        quote! {
+            #[allow(unused_variables, unreachable_patterns)]
+            fn at_zeno(
+                &self,
+                __mode: #enum_name,
+                __surface: usize,
+                t: f64,
+                __x: &::hybrid::State<#n>,
+            ) -> ::core::option::Option<(#enum_name, ::hybrid::State<#n>)> {
+                #bind
+                match __mode {
+                    #(#zeno_arms)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+        }
+    };
+    let visits = def.params.iter().filter(|p| is_f64(&p.ty)).map(|p| {
+        let pname = &p.name;
+        let text = pname.to_string();
+        quote! { visit(#text, self.#pname); }
+    });
+    let has_regions = checked.modes.iter().any(|m| !m.region.is_empty());
+    let regions = if has_regions {
+        let fns = region_fns(checked, n);
+        quote! { impl #name { #fns } }
+    } else {
+        quote! {}
+    };
+    let decls = declarations(def);
+    quote! {
+        #decls
+        #regions
+
+        #[automatically_derived]
+        impl ::hybrid::Model<#n, #s_count> for #name {
+            type Mode = #enum_name;
+
+            #[inline]
+            #[allow(unused_variables, clippy::let_and_return)]
+            fn field(&self, __mode: #enum_name, t: f64, __x: &::hybrid::State<#n>) -> ::hybrid::State<#n> {
+                #bind
+                match __mode {
+                    #(#field_arms)*
+                }
+            }
+
+            #[inline]
+            #[allow(unused_variables, clippy::let_and_return)]
+            fn surface(&self, __surface: usize, t: f64, __x: &::hybrid::State<#n>) -> f64 {
+                #bind
+                match __surface {
+                    #(#surface_arms)*
+                    // The engine asks only for `surface < S`.
+                    _ => f64::NAN,
+                }
+            }
+
+            #[inline]
+            fn watch(&self, __mode: #enum_name, __surface: usize) -> ::hybrid::Watch {
+                match __mode {
+                    #(#watch_arms)*
+                }
+            }
+
+            #[allow(unused_variables, unused_mut, unreachable_code)]
+            fn transition(
+                &self,
+                __mode: #enum_name,
+                __surface: usize,
+                __direction: ::hybrid::Direction,
+                t: f64,
+                __x: &::hybrid::State<#n>,
+            ) -> ::hybrid::Transition<#enum_name, #n> {
+                #bind
+                match __mode {
+                    #(#transition_arms)*
+                }
+            }
+
+            #at_zeno
+
+            fn visit_parameters(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+                #(#visits)*
+                let _ = visit;
+            }
+        }
+    }
+}
+
+/// What is emitted beside the errors of a model that fails its checks: the declarations and a
+/// contract implementation that is never run (the build fails), so that the user's code using
+/// the model reports no follow-on errors.
+pub fn fallback(def: &ModelDef) -> TokenStream {
+    let name = &def.name;
+    let enum_name = mode_enum(def);
+    let n = def.states.len();
+    let s_count = def.surfaces.len();
+    if def.modes.is_empty() {
+        // An enum without variants cannot stand in for the mode type: emit nothing.
+        return quote! {};
+    }
+    let decls = declarations(def);
+    quote! {
+        #decls
+        impl ::hybrid::Model<#n, #s_count> for #name {
+            type Mode = #enum_name;
+            fn field(&self, _: #enum_name, _: f64, _: &::hybrid::State<#n>) -> ::hybrid::State<#n> {
+                ::core::unimplemented!("the model has errors")
+            }
+            fn surface(&self, _: usize, _: f64, _: &::hybrid::State<#n>) -> f64 {
+                ::core::unimplemented!("the model has errors")
+            }
+            fn watch(&self, _: #enum_name, _: usize) -> ::hybrid::Watch {
+                ::core::unimplemented!("the model has errors")
+            }
+            fn transition(
+                &self,
+                _: #enum_name,
+                _: usize,
+                _: ::hybrid::Direction,
+                _: f64,
+                _: &::hybrid::State<#n>,
+            ) -> ::hybrid::Transition<#enum_name, #n> {
+                ::core::unimplemented!("the model has errors")
+            }
+        }
+    }
+}
