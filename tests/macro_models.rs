@@ -148,7 +148,7 @@ fn filippov_2d_is_bit_identical() {
 #[test]
 fn oscillator_is_bit_identical() {
     let a = run(&Oscillator, Side::Pos, vector![1.0, 0.0], 20.0);
-    let m = OscillatorM::default();
+    let m = OscillatorM;
     let x0 = OscillatorM::state(1.0, 0.0);
     assert_eq!(m.mode_at(0.0, &x0), Some(OscillatorMMode::Pos));
     let b = run(&m, OscillatorMMode::Pos, x0, 20.0);
