@@ -125,6 +125,33 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
         }
     }
 
+    // The index constants (`NAME` for `name`) of states and surfaces must not collide with each
+    // other or with the generated `STATE_NAMES`, `SURFACE_NAMES` and `MODES`.
+    let mut constants: HashMap<String, &Ident> = HashMap::new();
+    for name in def
+        .states
+        .iter()
+        .map(|s| &s.name)
+        .chain(def.surfaces.iter().map(|s| &s.name))
+    {
+        let constant = name.to_string().to_uppercase();
+        if ["STATE_NAMES", "SURFACE_NAMES", "MODES"].contains(&constant.as_str()) {
+            cx.error(
+                name.span(),
+                format!("`{name}` would shadow the generated constant `{constant}`: rename it"),
+            );
+        } else if let Some(other) = constants.get(&constant) {
+            if *other != name {
+                cx.error(
+                    name.span(),
+                    format!("`{name}` and `{other}` both give the index constant `{constant}`"),
+                );
+            }
+        } else {
+            constants.insert(constant, name);
+        }
+    }
+
     let mut checked_modes = Vec::new();
     for mode in &def.modes {
         checked_modes.push(check_mode(&mut cx, mode, &states, &surfaces, &modes));

@@ -282,21 +282,56 @@ fn region_fns(checked: &Checked, n: usize) -> TokenStream {
 
 /// The parameter struct, the mode enum and their inherent items; shared by the full expansion
 /// and the fallback emitted beside errors.
+/// Keeps the first of the items with the same name (a model with duplicate names only reaches
+/// this in the fallback, next to the error that reports the duplicate).
+fn first_of<T>(items: &[T], name: impl Fn(&T) -> String) -> Vec<&T> {
+    let mut seen = std::collections::HashSet::new();
+    items.iter().filter(|i| seen.insert(name(i))).collect()
+}
+
 fn declarations(def: &ModelDef) -> TokenStream {
+    let params = first_of(&def.params, |p| p.name.to_string());
+    let modes = first_of(&def.modes, |m| m.name.to_string());
+    let states_and_surfaces: Vec<(&Ident, &[syn::Attribute], String, usize)> = {
+        let mut seen = std::collections::HashSet::new();
+        let states = def.states.iter().enumerate().map(|(i, s)| {
+            (
+                &s.name,
+                &s.attrs[..],
+                format!("Index of state `{}` in the state vector.", s.name),
+                i,
+            )
+        });
+        let surfaces = def.surfaces.iter().enumerate().map(|(i, s)| {
+            (
+                &s.name,
+                &s.attrs[..],
+                format!("Index of surface `{}`.", s.name),
+                i,
+            )
+        });
+        states
+            .chain(surfaces)
+            .filter(|(name, ..)| {
+                let c = upper(name).to_string();
+                !["STATE_NAMES", "SURFACE_NAMES", "MODES"].contains(&c.as_str()) && seen.insert(c)
+            })
+            .collect()
+    };
     let vis = &def.vis;
     let name = &def.name;
     let attrs = &def.attrs;
     let enum_name = mode_enum(def);
     let n = def.states.len();
-    let fields = def.params.iter().map(|p| {
+    let fields = params.iter().map(|p| {
         let (attrs, pname, ty) = (&p.attrs, &p.name, &p.ty);
         quote! { #(#attrs)* pub #pname: #ty, }
     });
-    let defaults = def.params.iter().map(|p| {
+    let defaults = params.iter().map(|p| {
         let (pname, expr) = (&p.name, &p.default);
         quote_spanned! {expr.span()=> #pname: #expr, }
     });
-    let builders = def.params.iter().map(|p| {
+    let builders = params.iter().map(|p| {
         let (pname, ty) = (&p.name, &p.ty);
         let with = format_ident!("with_{}", pname);
         let doc = format!("Returns the model with `{pname}` set to `value`.");
@@ -309,32 +344,24 @@ fn declarations(def: &ModelDef) -> TokenStream {
             }
         }
     });
-    let variants = def.modes.iter().map(|m| {
+    let variants = modes.iter().map(|m| {
         let (attrs, mname) = (&m.attrs, &m.name);
         quote! { #(#attrs)* #mname, }
     });
-    let display = def.modes.iter().map(|m| {
+    let display = modes.iter().map(|m| {
         let mname = &m.name;
         let text = mname.to_string();
         quote! { #enum_name::#mname => #text, }
     });
-    let state_consts = def.states.iter().enumerate().map(|(i, s)| {
-        let c = upper(&s.name);
-        let attrs = &s.attrs;
-        let doc = format!("Index of state `{}` in the state vector.", s.name);
-        quote! { #(#attrs)* #[doc = #doc] pub const #c: usize = #i; }
-    });
-    let surface_consts = def.surfaces.iter().enumerate().map(|(i, s)| {
-        let c = upper(&s.name);
-        let attrs = &s.attrs;
-        let doc = format!("Index of surface `{}`.", s.name);
+    let index_consts = states_and_surfaces.iter().map(|(name, attrs, doc, i)| {
+        let c = upper(name);
         quote! { #(#attrs)* #[doc = #doc] pub const #c: usize = #i; }
     });
     let state_names = def.states.iter().map(|s| s.name.to_string());
     let surface_names = def.surfaces.iter().map(|s| s.name.to_string());
-    let mode_names = def.modes.iter().map(|m| &m.name);
+    let mode_names = modes.iter().map(|m| &m.name);
     let s_count = def.surfaces.len();
-    let m_count = def.modes.len();
+    let m_count = modes.len();
     let args = def.states.iter().map(|s| &s.name);
     let args2 = args.clone();
     let enum_doc = format!("Modes of [`{name}`].");
@@ -371,8 +398,7 @@ fn declarations(def: &ModelDef) -> TokenStream {
         }
 
         impl #name {
-            #(#state_consts)*
-            #(#surface_consts)*
+            #(#index_consts)*
             /// State names, in state-vector order.
             pub const STATE_NAMES: [&'static str; #n] = [#(#state_names),*];
             /// Surface names, in index order.

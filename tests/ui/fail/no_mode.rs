@@ -1,0 +1,7 @@
+hybrid::model! {
+    model Modeless {
+        state x;
+    }
+}
+
+fn main() {}

@@ -1,0 +1,7 @@
+hybrid::model! {
+    model Empty {
+        mode Only {}
+    }
+}
+
+fn main() {}

@@ -1,0 +1,7 @@
+hybrid::model! {
+    pub struct Tank {
+        state level;
+    }
+}
+
+fn main() {}

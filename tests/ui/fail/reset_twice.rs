@@ -1,0 +1,13 @@
+hybrid::model! {
+    model Ball {
+        state height, velocity;
+        surface floor = height;
+        mode Flight {
+            d(height) = velocity;
+            d(velocity) = -9.81;
+            on floor falling => Flight { velocity = -velocity; velocity = 0.0; }
+        }
+    }
+}
+
+fn main() {}

@@ -1,0 +1,14 @@
+hybrid::model! {
+    model Ball {
+        state height, velocity;
+        surface floor = height;
+        mode Flight {
+            d(height) = velocity;
+            d(velocity) = -9.81;
+            on floor falling => Flight { velocity = -0.5 * velocity; }
+            zeno flor => Resting { velocity = 0.0; }
+        }
+    }
+}
+
+fn main() {}

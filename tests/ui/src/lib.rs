@@ -1,0 +1,1 @@
+//! Host of the `model!` ui tests; see `tests/compile.rs`.
