@@ -32,7 +32,15 @@ pub(crate) fn expand_model(input: TokenStream) -> TokenStream {
 }
 
 /// Declares a hybrid model; see the `hybrid` crate documentation for the language.
+///
+/// What a model becomes: the bouncing ball of the `hybrid::model!` docs expands to the
+/// following (kept as a snapshot test, `snapshots/bouncing_ball.rs`):
+///
+#[doc = concat!("```rust,ignore\n", include_str!("../snapshots/bouncing_ball.rs"), "```")]
 #[proc_macro]
 pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
     expand_model(input.into()).into()
 }
+
+#[cfg(test)]
+mod tests;
