@@ -12,72 +12,39 @@
 //!
 //! Run with `cargo run --release --example evaporator`.
 
-use hybrid::nalgebra::vector;
-use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
+use hybrid::{simulate, Options, Trajectory};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Overflow {
-    Closed,
-    Open,
-}
-
-struct Evaporator {
-    rb: f64,
-    rpipe: f64,
-    inertia: f64,
-    c: f64,
-    fin: f64,
-    lth: f64,
-}
-
-impl Model<2, 1> for Evaporator {
-    type Mode = Overflow;
-    fn field(&self, mode: Overflow, _t: f64, x: &State<2>) -> State<2> {
-        let (l, p) = (x[0], x[1]);
-        let base = -l / (self.rb * self.c) + self.fin / self.c;
-        match mode {
-            Overflow::Closed => vector![base, -self.rpipe / self.inertia * p],
-            Overflow::Open => vector![
-                base - p / (self.inertia * self.c),
-                -self.rpipe / self.inertia * p + l
-            ],
+hybrid::model! {
+    /// The evaporator vessel with an overflow pipe (seed Fig. 1), parameters of Fig. 10.
+    pub model Evaporator {
+        /// Bernoulli resistance of the outflow `Rb`.
+        param rb: f64 = 1.0;
+        /// Resistance of the overflow pipe `Rpipe`.
+        param rpipe: f64 = 0.5;
+        /// Inertia of the fluid in the pipe `I`.
+        param inertia: f64 = 0.5;
+        /// Capacitance of the tank `C`.
+        param c: f64 = 15.0;
+        /// Inflow `fin`.
+        param fin: f64 = 0.25;
+        /// Overflow level `Lth`.
+        param lth: f64 = 0.15;
+        state level, momentum;
+        surface overflow = level - lth;
+        /// Overflow inactive.
+        mode Closed where overflow < 0 {
+            d(level) = -level / (rb * c) + fin / c;
+            d(momentum) = -rpipe / inertia * momentum;
         }
-    }
-    fn surface(&self, _i: usize, _t: f64, x: &State<2>) -> f64 {
-        x[0] - self.lth
-    }
-    fn watch(&self, _mode: Overflow, _i: usize) -> Watch {
-        Watch::Either
-    }
-    fn transition(
-        &self,
-        mode: Overflow,
-        _i: usize,
-        d: Direction,
-        _t: f64,
-        _x: &State<2>,
-    ) -> Transition<Overflow, 2> {
-        match (mode, d) {
-            (Overflow::Closed, Direction::Rising) => Transition::Switch(Overflow::Open),
-            (Overflow::Open, Direction::Falling) => Transition::Switch(Overflow::Closed),
-            _ => Transition::None,
-        }
-    }
-    fn visit_parameters(&self, visit: &mut dyn FnMut(&'static str, f64)) {
-        for (name, value) in [
-            ("rb", self.rb),
-            ("rpipe", self.rpipe),
-            ("inertia", self.inertia),
-            ("c", self.c),
-            ("fin", self.fin),
-            ("lth", self.lth),
-        ] {
-            visit(name, value);
+        /// Overflow active.
+        mode Open where overflow > 0 {
+            d(level) = -level / (rb * c) + fin / c - momentum / (inertia * c);
+            d(momentum) = -rpipe / inertia * momentum + level;
         }
     }
 }
 
-fn report(name: &str, traj: &Trajectory<Overflow, 2>, max_events: usize) {
+fn report(name: &str, traj: &Trajectory<EvaporatorMode, 2>, max_events: usize) {
     println!("== {name}");
     for e in traj.events.iter().take(max_events) {
         println!(
@@ -105,19 +72,12 @@ fn report(name: &str, traj: &Trajectory<Overflow, 2>, max_events: usize) {
 }
 
 fn main() -> Result<(), hybrid::Error> {
-    let model = Evaporator {
-        rb: 1.0,
-        rpipe: 0.5,
-        inertia: 0.5,
-        c: 15.0,
-        fin: 0.25,
-        lth: 0.15,
-    };
-    let x0 = vector![0.0, 0.0];
+    let model = Evaporator::default();
+    let x0 = Evaporator::state(0.0, 0.0);
     let t_end = 60.0;
     let engine = simulate(
         &model,
-        Overflow::Closed,
+        EvaporatorMode::Closed,
         0.0,
         x0,
         t_end,
@@ -130,7 +90,7 @@ fn main() -> Result<(), hybrid::Error> {
     );
     let naive = simulate(
         &model,
-        Overflow::Closed,
+        EvaporatorMode::Closed,
         0.0,
         x0,
         t_end,

@@ -76,3 +76,8 @@ pub use hybrid_core::*;
 /// `impl hybrid::Model<N, S> for Name` as straight-line code: a `match` on the mode, the user's
 /// expressions inline, no allocation, no `dyn`.
 pub use hybrid_macros::model;
+
+/// The README's examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

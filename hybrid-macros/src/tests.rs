@@ -72,7 +72,10 @@ fn expansion_snapshot() {
         std::fs::write(path, &text).unwrap();
     }
     let stored = std::fs::read_to_string(path).expect("snapshot exists");
-    assert_eq!(stored, text, "expansion changed: review and regenerate the snapshot");
+    assert_eq!(
+        stored, text,
+        "expansion changed: review and regenerate the snapshot"
+    );
 }
 
 /// Broken inputs that have tripped macros elsewhere; each must give errors, not a panic.
