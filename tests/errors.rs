@@ -345,9 +345,10 @@ fn step_and_event_limits() {
 
 #[test]
 fn an_endless_chain_of_jumps_at_one_instant_is_an_error() {
-    // The reset lifts the state by 1e-13 only, the field pulls it straight back across the
+    // The reset lifts the state by 1e-11 only (more than the integration resolves, less than
+    // the surface tolerance), the field pulls it straight back across the
     // guard: infinitely many jumps at t = 1.
-    let m = probe(|_, _| -1.0, |_, x| x, |x| x.max(0.0) + 1e-13);
+    let m = probe(|_, _| -1.0, |_, x| x, |x| x.max(0.0) + 1e-11);
     let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &Options::default()).unwrap_err();
     match err {
         Error::EventLimit { limit: 100, at } => assert!((at.t - 1.0).abs() < 1e-9, "{at}"),

@@ -747,8 +747,17 @@ where
         }
     }
 
+    /// Whether a reset to `state` leaves the current state unchanged within a hundredth of the
+    /// integration tolerance (scaled norm `≤ 0.01`, the norm of the error control): such a jump
+    /// changes nothing the integration could resolve.
     fn is_fixed_point(&self, state: &State<N>) -> bool {
-        (state - self.x).amax() <= 64.0 * f64::EPSILON * (1.0 + self.x.amax())
+        scaled_norm(
+            &(state - self.x),
+            &self.x,
+            state,
+            self.opt.atol,
+            self.opt.rtol,
+        ) <= 0.01
     }
 
     /// Region switch from `alpha` to `beta` across surface `i`, reached moving in `d`:
