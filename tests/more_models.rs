@@ -26,18 +26,39 @@ fn stick_slip_sticks_and_slips_at_the_closed_form_times() {
         output_times: (0..=50).map(|k| t_end * f64::from(k) / 50.0).collect(),
         ..tight()
     };
-    let traj = simulate(&m, StickSlipMode::SlipBack, 0.0, StickSlip::state(0.0, 0.0), t_end, &opts)
-        .unwrap();
+    let traj = simulate(
+        &m,
+        StickSlipMode::SlipBack,
+        0.0,
+        StickSlip::state(0.0, 0.0),
+        t_end,
+        &opts,
+    )
+    .unwrap();
     let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
     assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
-    assert!((traj.events[0].t - t1).abs() < 1e-9, "stick at {} vs {t1}", traj.events[0].t);
-    assert!((traj.events[1].t - t2).abs() < 1e-9, "slip at {} vs {t2}", traj.events[1].t);
+    assert!(
+        (traj.events[0].t - t1).abs() < 1e-9,
+        "stick at {} vs {t1}",
+        traj.events[0].t
+    );
+    assert!(
+        (traj.events[1].t - t2).abs() < 1e-9,
+        "slip at {} vs {t2}",
+        traj.events[1].t
+    );
     // Sticking ends where the spring force reaches the friction limit, x = μ m g / k = 1.
     assert!((traj.events[1].x[0] - 1.0).abs() < 1e-9);
     assert_eq!(traj.events[1].after, Motion::Mode(StickSlipMode::SlipBack));
     for s in &traj.outputs {
         let (exact, ..) = m.exact(s.t);
-        assert!((s.x[0] - exact[0]).abs() < 1e-9, "x at {}: {} vs {}", s.t, s.x[0], exact[0]);
+        assert!(
+            (s.x[0] - exact[0]).abs() < 1e-9,
+            "x at {}: {} vs {}",
+            s.t,
+            s.x[0],
+            exact[0]
+        );
         assert!((s.x[1] - exact[1]).abs() < 1e-9, "v at {}", s.t);
     }
 }
@@ -59,17 +80,32 @@ fn relay_slides_until_the_internal_state_outgrows_the_relay() {
     }
     let t_reach = 0.5 * (lo + hi);
     let t_exit = (1.0 / x2_0).ln() / m.a;
-    let traj = simulate(&m, RelayMode::Down, 0.0, Relay::state(1.0, x2_0), t_exit + 1.0, &tight())
-        .unwrap();
+    let traj = simulate(
+        &m,
+        RelayMode::Down,
+        0.0,
+        Relay::state(1.0, x2_0),
+        t_exit + 1.0,
+        &tight(),
+    )
+    .unwrap();
     let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
     assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
     assert!((traj.events[0].t - t_reach).abs() < 1e-9);
-    assert!((traj.events[1].t - t_exit).abs() < 1e-9, "{} vs {t_exit}", traj.events[1].t);
+    assert!(
+        (traj.events[1].t - t_exit).abs() < 1e-9,
+        "{} vs {t_exit}",
+        traj.events[1].t
+    );
     assert_eq!(traj.events[1].after, Motion::Mode(RelayMode::Down));
     let tau = 1.0;
     let exact_x1 = ((m.a * tau).exp() - 1.0) / m.a - tau;
     let exact_x2 = (m.a * (t_exit + tau)).exp() * x2_0;
-    assert!((traj.last.x[0] - exact_x1).abs() < 1e-9, "{} vs {exact_x1}", traj.last.x[0]);
+    assert!(
+        (traj.last.x[0] - exact_x1).abs() < 1e-9,
+        "{} vs {exact_x1}",
+        traj.last.x[0]
+    );
     assert!((traj.last.x[1] - exact_x2).abs() < 1e-9);
 }
 
@@ -96,7 +132,13 @@ fn sliding_mode_controller_reaches_in_finite_time_and_decays_exponentially() {
     assert!((traj.events[0].t - m.reaching_time(x0)).abs() < 1e-10);
     for s in &traj.outputs {
         let e = m.exact(x0, s.t);
-        assert!((s.x[0] - e[0]).abs() < 1e-9, "t {} x1 {} vs {}", s.t, s.x[0], e[0]);
+        assert!(
+            (s.x[0] - e[0]).abs() < 1e-9,
+            "t {} x1 {} vs {}",
+            s.t,
+            s.x[0],
+            e[0]
+        );
         assert!((s.x[1] - e[1]).abs() < 1e-9);
     }
     // The naive fixed-step simulation chatters on the surface at every step.

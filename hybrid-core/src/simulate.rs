@@ -683,8 +683,10 @@ where
         Ok(())
     }
 
-    /// Ends the sliding motion because exit function `k` reached zero.
+    /// Ends the sliding motion because exit function `k` reached zero, from the state
+    /// projected onto the sliding surface.
     fn end_sliding(&mut self, k: usize) -> Result<(), Error> {
+        self.project()?;
         let before = self.motion;
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
@@ -956,7 +958,7 @@ where
         kind: EventKind,
         before: Motion<Md::Mode>,
     ) -> Result<(), Error> {
-        if self.motion != before {
+        if self.motion != before || kind == EventKind::Jump {
             self.stats.mode_switches += 1;
         }
         self.events.push(Event {

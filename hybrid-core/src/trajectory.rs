@@ -145,7 +145,7 @@ pub struct Stats {
     pub surface_evaluations: usize,
     /// Entries in the event log.
     pub events: usize,
-    /// Times the active motion changed.
+    /// Discrete transitions: events that changed the active motion or reset the state.
     pub mode_switches: usize,
     /// Total time spent in sliding motions.
     pub sliding_time: f64,
