@@ -2,47 +2,19 @@
 //! independent reference, cheaper than fixed-step Euler at equal error, and sliding that ends
 //! where the physics says.
 //!
-//! The references are computed here without the engine: closed forms where they exist, the
-//! matrix exponential for the linear phases, bisection on closed forms for event times, and a
-//! classic RK4 at a step of 1e-4 for the one nonlinear phase (the evaporator's sliding motion
-//! under a rising inflow).
+//! The references (`examples/models/`) are computed without the engine: closed forms where they
+//! exist, the matrix exponential for the linear phases, bisection on closed forms for event
+//! times, and a classic RK4 at a step of 1e-4 for the one nonlinear phase (the evaporator's
+//! sliding motion under a rising inflow).
 
 #[path = "../examples/models/mod.rs"]
 mod models;
 
-use hybrid::nalgebra::{Matrix2, Vector2};
 use hybrid::{simulate, EventKind, Motion, Options, Termination};
 use models::ball::{Ball, BallMode};
-use models::cam::{CamFollower, CamFollowerMode};
-use models::evaporator::{Evaporator, EvaporatorMode};
-
-/// Bisection for a sign change of `f` on `[a, b]`, to machine precision.
-fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let fa = f(a);
-    assert!(fa * f(b) <= 0.0, "no sign change on [{a}, {b}]");
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if f(m) * fa > 0.0 {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    0.5 * (a + b)
-}
-
-/// The first `t > a` (scanning by `dt`) where `f` goes from positive to non-positive.
-fn first_fall(f: impl Fn(f64) -> f64, a: f64, b: f64, dt: f64) -> Option<f64> {
-    let mut t = a;
-    while t < b {
-        let t1 = (t + dt).min(b);
-        if f(t) > 0.0 && f(t1) <= 0.0 {
-            return Some(bisect(&f, t, t1));
-        }
-        t = t1;
-    }
-    None
-}
+use models::cam::{CamEvent, CamFollower, CamFollowerMode, Reference as CamReference};
+use models::evaporator::{exit_reference, Evaporator, EvaporatorMode, Reference};
+use models::roots::first_fall;
 
 fn tight() -> Options {
     Options {
@@ -55,56 +27,10 @@ fn tight() -> Options {
 // ---------------------------------------------------------------------------------------------
 // Evaporator
 
-/// The exact evaporator from `(0, 0)` with constant inflow and `Lth` between the steady levels:
-/// closed phase in closed form, open phase by the matrix exponential, sliding phase in closed
-/// form (`p² = K/α + (p_s² − K/α) e^{−2α(t − t_s)}`, `α = Rpipe/I`, `K = I(fin − Lth/Rb)Lth`).
-struct EvaporatorReference {
-    t_cross: f64,
-    t_slide: f64,
-    p_slide: f64,
-}
-
-impl EvaporatorReference {
-    fn new(m: &Evaporator) -> Self {
-        let (rb, c, fin, lth) = (m.rb, m.c, m.fin, m.lth);
-        let t_cross = -rb * c * (1.0 - lth / (fin * rb)).ln();
-        let (a, b) = Self::open_system(m);
-        let x_star = -a.try_inverse().unwrap() * b;
-        let x_cross = Vector2::new(lth, 0.0);
-        let open = |t: f64| x_star + (a * (t - t_cross)).exp() * (x_cross - x_star);
-        let t_slide = first_fall(|t| open(t)[0] - lth, t_cross + 1e-9, t_cross + 50.0, 1e-3)
-            .expect("the level returns to the overflow");
-        let p_slide = open(t_slide)[1];
-        EvaporatorReference {
-            t_cross,
-            t_slide,
-            p_slide,
-        }
-    }
-
-    /// `x' = A x + b` of the open mode, `x = (L, p)`.
-    fn open_system(m: &Evaporator) -> (Matrix2<f64>, Vector2<f64>) {
-        let a = Matrix2::new(
-            -1.0 / (m.rb * m.c),
-            -1.0 / (m.inertia * m.c),
-            1.0,
-            -m.rpipe / m.inertia,
-        );
-        (a, Vector2::new(m.fin / m.c, 0.0))
-    }
-
-    fn sliding_momentum(&self, m: &Evaporator, t: f64) -> f64 {
-        let alpha = m.rpipe / m.inertia;
-        let k = m.inertia * (m.fin - m.lth / m.rb) * m.lth;
-        let ps2 = self.p_slide * self.p_slide;
-        (k / alpha + (ps2 - k / alpha) * (-2.0 * alpha * (t - self.t_slide)).exp()).sqrt()
-    }
-}
-
 #[test]
 fn evaporator_slides_onto_the_closed_form_motion() {
     let m = Evaporator::default();
-    let r = EvaporatorReference::new(&m);
+    let r = Reference::new(&m);
     assert!(
         r.p_slide > m.sliding_threshold(r.t_slide),
         "the open field pushes down"
@@ -171,7 +97,7 @@ fn evaporator_is_chatter_free_while_fixed_step_euler_chatters() {
 #[test]
 fn evaporator_engine_needs_far_fewer_evaluations_than_euler_at_equal_error() {
     let m = Evaporator::default();
-    let r = EvaporatorReference::new(&m);
+    let r = Reference::new(&m);
     let t_end = 30.0;
     let exact_p = r.sliding_momentum(&m, t_end);
     let x0 = Evaporator::state(0.0, 0.0);
@@ -216,30 +142,6 @@ fn evaporator_engine_needs_far_fewer_evaluations_than_euler_at_equal_error() {
     );
 }
 
-/// The sliding motion under a rising inflow, integrated by classic RK4 at a step of 1e-4 from
-/// the entry point, until the open mode's field turns (`p = I (fin(t) − Lth/Rb)`).
-fn evaporator_exit_reference(m: &Evaporator, t0: f64, p0: f64) -> f64 {
-    let h = 1e-4;
-    let f = |t: f64, p: f64| m.sliding_rate(t, p);
-    let step = |t: f64, p: f64, h: f64| {
-        let k1 = f(t, p);
-        let k2 = f(t + h / 2.0, p + h / 2.0 * k1);
-        let k3 = f(t + h / 2.0, p + h / 2.0 * k2);
-        let k4 = f(t + h, p + h * k3);
-        p + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    };
-    let (mut t, mut p) = (t0, p0);
-    loop {
-        let p1 = step(t, p, h);
-        if p1 - m.sliding_threshold(t + h) <= 0.0 {
-            // Bisect inside the step on RK4 sub-steps from (t, p).
-            return bisect(|s| step(t, p, s - t) - m.sliding_threshold(s), t, t + h);
-        }
-        t += h;
-        p = p1;
-    }
-}
-
 #[test]
 fn evaporator_sliding_ends_where_the_open_field_turns() {
     let m = Evaporator {
@@ -259,7 +161,7 @@ fn evaporator_sliding_ends_where_the_open_field_turns() {
         ]
     );
     let (start, end) = (&traj.events[1], &traj.events[2]);
-    let t_exit = evaporator_exit_reference(&m, start.t, start.x[1]);
+    let t_exit = exit_reference(&m, start.t, start.x[1]);
     assert!(
         (end.t - t_exit).abs() < 1e-7,
         "exit {} vs reference {t_exit}",
@@ -273,58 +175,6 @@ fn evaporator_sliding_ends_where_the_open_field_turns() {
 
 // ---------------------------------------------------------------------------------------------
 // Cam-follower
-
-/// What the reference cam-follower does, in order.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum CamEvent {
-    LiftOff(f64),
-    Bounce(f64),
-    Lands(f64),
-}
-
-/// The exact cam-follower from rest on the cam at `t = 0`, up to `t_end`: on the cam the
-/// motion is the cam's and lift-off the first fall of the closed-form contact force; in the air
-/// the linear spring-damper is the matrix exponential and impacts the first fall of the
-/// closed-form gap; impacts apply the restitution law.
-fn cam_reference(m: &CamFollower, t_end: f64) -> (Vec<CamEvent>, Vector2<f64>) {
-    let a = Matrix2::new(-m.r / m.m, -1.0 / m.m, 1.0 / m.c, 0.0);
-    let mut events = Vec::new();
-    let mut t = 0.0;
-    loop {
-        // On the cam from t.
-        let lift = first_fall(|s| m.normal_force_on_cam(s), t + 1e-9, t_end, 1e-4);
-        let Some(t_lift) = lift else {
-            let (x, v, _) = m.cam(t_end);
-            return (events, Vector2::new(v, x / m.c));
-        };
-        events.push(CamEvent::LiftOff(t_lift));
-        let (x, v, _) = m.cam(t_lift);
-        let (mut t0, mut z0) = (t_lift, Vector2::new(v, x / m.c));
-        loop {
-            let flight = |s: f64| (a * (s - t0)).exp() * z0;
-            let gap = |s: f64| m.c * flight(s)[1] - m.cam(s).0;
-            let Some(t_hit) = first_fall(gap, t0 + 1e-9, t_end, 1e-4) else {
-                return (events, flight(t_end));
-            };
-            let z = flight(t_hit);
-            let (xc, vc, _) = m.cam(t_hit);
-            if vc - z[0] > m.threshold {
-                events.push(CamEvent::Bounce(t_hit));
-                t0 = t_hit;
-                z0 = Vector2::new(vc - m.eps * (z[0] - vc), xc / m.c);
-            } else if m.normal_force(t_hit, xc / m.c) > 0.0 {
-                events.push(CamEvent::Lands(t_hit));
-                t = t_hit;
-                break;
-            } else {
-                // Inelastic, but the cam pulls away at once: the rod flies on.
-                events.push(CamEvent::Bounce(t_hit));
-                t0 = t_hit;
-                z0 = Vector2::new(vc, xc / m.c);
-            }
-        }
-    }
-}
 
 fn cam_events(traj: &hybrid::Trajectory<CamFollowerMode, 2>) -> Vec<CamEvent> {
     traj.events
@@ -346,7 +196,9 @@ fn cam_follower_matches_the_reference_lift_offs_bounces_and_landings() {
             ..CamFollower::default()
         };
         let t_end = 1.0;
-        let (reference, z_end) = cam_reference(&m, t_end);
+        let reference = CamReference::new(&m, t_end);
+        let z_end = reference.state(t_end);
+        let reference = reference.events;
         let traj = simulate(
             &m,
             CamFollowerMode::Free,
@@ -390,7 +242,9 @@ fn cam_follower_matches_the_reference_lift_offs_bounces_and_landings() {
             };
             assert!((tg - tr).abs() < 1e-8, "C = {c}: {g:?} vs {r:?}");
         }
-        let err = (traj.last.x - z_end).amax();
+        let err = (traj.last.x[0] - z_end[0])
+            .abs()
+            .max((traj.last.x[1] - z_end[1]).abs());
         assert!(err < 1e-7, "C = {c}: final state off by {err}");
     }
 }

@@ -76,3 +76,110 @@ impl CamFollower {
         self.m * acc + self.r * v + force
     }
 }
+
+use super::roots::first_fall;
+use hybrid::nalgebra::{Matrix2, Vector2};
+
+/// What the reference cam-follower does, in order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CamEvent {
+    /// The rod leaves the cam.
+    LiftOff(f64),
+    /// An impact after which the rod flies on.
+    Bounce(f64),
+    /// An inelastic impact after which the rod rides the cam.
+    Lands(f64),
+}
+
+/// A piece of the reference motion, from its start time on.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    /// Riding the cam.
+    OnCam(f64),
+    /// In the air from `(t0, z0)`.
+    Flight(f64, Vector2<f64>),
+}
+
+/// The exact cam-follower from rest on the cam at `t = 0`, up to `t_end`: on the cam the
+/// motion is the cam's and lift-off the first fall of the closed-form contact force; in the air
+/// the linear spring-damper is the matrix exponential and impacts the first fall of the
+/// closed-form gap; impacts apply the restitution law.
+pub struct Reference {
+    model: CamFollower,
+    system: Matrix2<f64>,
+    pieces: Vec<Piece>,
+    /// The events, in order.
+    pub events: Vec<CamEvent>,
+}
+
+impl Reference {
+    /// The reference motion of `m` on `[0, t_end]`.
+    pub fn new(m: &CamFollower, t_end: f64) -> Self {
+        let a = Matrix2::new(-m.r / m.m, -1.0 / m.m, 1.0 / m.c, 0.0);
+        let mut events = Vec::new();
+        let mut pieces = vec![Piece::OnCam(0.0)];
+        let mut t = 0.0;
+        'riding: loop {
+            let Some(t_lift) = first_fall(|s| m.normal_force_on_cam(s), t + 1e-9, t_end, 1e-4)
+            else {
+                break;
+            };
+            events.push(CamEvent::LiftOff(t_lift));
+            let (x, v, _) = m.cam(t_lift);
+            let (mut t0, mut z0) = (t_lift, Vector2::new(v, x / m.c));
+            pieces.push(Piece::Flight(t0, z0));
+            loop {
+                let flight = |s: f64| (a * (s - t0)).exp() * z0;
+                let gap = |s: f64| m.c * flight(s)[1] - m.cam(s).0;
+                let Some(t_hit) = first_fall(gap, t0 + 1e-9, t_end, 1e-4) else {
+                    break 'riding;
+                };
+                let z = flight(t_hit);
+                let (xc, vc, _) = m.cam(t_hit);
+                let v_after = if vc - z[0] > m.threshold {
+                    vc - m.eps * (z[0] - vc)
+                } else if m.normal_force(t_hit, xc / m.c) > 0.0 {
+                    events.push(CamEvent::Lands(t_hit));
+                    pieces.push(Piece::OnCam(t_hit));
+                    t = t_hit;
+                    continue 'riding;
+                } else {
+                    // Inelastic, but the cam pulls away at once: the rod flies on.
+                    vc
+                };
+                events.push(CamEvent::Bounce(t_hit));
+                t0 = t_hit;
+                z0 = Vector2::new(v_after, xc / m.c);
+                pieces.push(Piece::Flight(t0, z0));
+            }
+        }
+        Reference {
+            model: m.clone(),
+            system: a,
+            pieces,
+            events,
+        }
+    }
+
+    /// The exact state `(v, F)` at `t` (the state after an event at its time).
+    pub fn state(&self, t: f64) -> [f64; 2] {
+        let piece = self
+            .pieces
+            .iter()
+            .rev()
+            .find(|p| match p {
+                Piece::OnCam(t0) | Piece::Flight(t0, _) => *t0 <= t,
+            })
+            .unwrap_or(&self.pieces[0]);
+        match *piece {
+            Piece::OnCam(_) => {
+                let (x, v, _) = self.model.cam(t);
+                [v, x / self.model.c]
+            }
+            Piece::Flight(t0, z0) => {
+                let z = (self.system * (t - t0)).exp() * z0;
+                [z[0], z[1]]
+            }
+        }
+    }
+}

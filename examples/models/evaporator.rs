@@ -81,3 +81,95 @@ impl Evaporator {
         -self.rpipe / self.inertia * p + self.sliding_threshold(t) * self.lth / p
     }
 }
+
+use super::roots::{bisect, first_fall};
+use hybrid::nalgebra::{Matrix2, Vector2};
+
+/// The exact evaporator from `(0, 0)` with constant inflow and `Lth` between the steady levels:
+/// closed phase in closed form, open phase by the matrix exponential, sliding phase in closed
+/// form (`p² = K/α + (p_s² − K/α) e^{−2α(t − t_s)}`, `α = Rpipe/I`, `K = I(fin − Lth/Rb)Lth`).
+pub struct Reference {
+    /// Time the level reaches the overflow from below.
+    pub t_cross: f64,
+    /// Time the level returns to the overflow from above: sliding starts.
+    pub t_slide: f64,
+    /// Momentum at the start of sliding.
+    pub p_slide: f64,
+}
+
+impl Reference {
+    /// The reference for `m`, from `(0, 0)` at `t = 0`.
+    pub fn new(m: &Evaporator) -> Self {
+        let (rb, c, fin, lth) = (m.rb, m.c, m.fin, m.lth);
+        let t_cross = -rb * c * (1.0 - lth / (fin * rb)).ln();
+        let (a, b) = Self::open_system(m);
+        let x_star = -a.try_inverse().unwrap() * b;
+        let x_cross = Vector2::new(lth, 0.0);
+        let open = |t: f64| x_star + (a * (t - t_cross)).exp() * (x_cross - x_star);
+        let t_slide = first_fall(|t| open(t)[0] - lth, t_cross + 1e-9, t_cross + 50.0, 1e-3)
+            .expect("the level returns to the overflow");
+        let p_slide = open(t_slide)[1];
+        Reference {
+            t_cross,
+            t_slide,
+            p_slide,
+        }
+    }
+
+    /// `x' = A x + b` of the open mode, `x = (L, p)`.
+    pub fn open_system(m: &Evaporator) -> (Matrix2<f64>, Vector2<f64>) {
+        let a = Matrix2::new(
+            -1.0 / (m.rb * m.c),
+            -1.0 / (m.inertia * m.c),
+            1.0,
+            -m.rpipe / m.inertia,
+        );
+        (a, Vector2::new(m.fin / m.c, 0.0))
+    }
+
+    /// The exact state `(L, p)` at `t`.
+    pub fn state(&self, m: &Evaporator, t: f64) -> [f64; 2] {
+        if t <= self.t_cross {
+            [m.fin * m.rb * (1.0 - (-t / (m.rb * m.c)).exp()), 0.0]
+        } else if t <= self.t_slide {
+            let (a, b) = Self::open_system(m);
+            let x_star = -a.try_inverse().unwrap() * b;
+            let x = x_star + (a * (t - self.t_cross)).exp() * (Vector2::new(m.lth, 0.0) - x_star);
+            [x[0], x[1]]
+        } else {
+            [m.lth, self.sliding_momentum(m, t)]
+        }
+    }
+
+    /// The momentum at `t` during sliding.
+    pub fn sliding_momentum(&self, m: &Evaporator, t: f64) -> f64 {
+        let alpha = m.rpipe / m.inertia;
+        let k = m.inertia * (m.fin - m.lth / m.rb) * m.lth;
+        let ps2 = self.p_slide * self.p_slide;
+        (k / alpha + (ps2 - k / alpha) * (-2.0 * alpha * (t - self.t_slide)).exp()).sqrt()
+    }
+}
+
+/// The sliding motion under a rising inflow, integrated by classic RK4 at a step of 1e-4 from
+/// the entry point, until the open mode's field turns (`p = I (fin(t) − Lth/Rb)`).
+pub fn exit_reference(m: &Evaporator, t0: f64, p0: f64) -> f64 {
+    let h = 1e-4;
+    let f = |t: f64, p: f64| m.sliding_rate(t, p);
+    let step = |t: f64, p: f64, h: f64| {
+        let k1 = f(t, p);
+        let k2 = f(t + h / 2.0, p + h / 2.0 * k1);
+        let k3 = f(t + h / 2.0, p + h / 2.0 * k2);
+        let k4 = f(t + h, p + h * k3);
+        p + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    };
+    let (mut t, mut p) = (t0, p0);
+    loop {
+        let p1 = step(t, p, h);
+        if p1 - m.sliding_threshold(t + h) <= 0.0 {
+            // Bisect inside the step on RK4 sub-steps from (t, p).
+            return bisect(|s| step(t, p, s - t) - m.sliding_threshold(s), t, t + h);
+        }
+        t += h;
+        p = p1;
+    }
+}

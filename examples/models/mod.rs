@@ -6,5 +6,6 @@ pub mod ball;
 pub mod cam;
 pub mod evaporator;
 pub mod relay;
+pub mod roots;
 pub mod smc;
 pub mod stick_slip;

@@ -1076,9 +1076,11 @@ where
     }
 
     /// One step of the seed's Algorithm 1 along the sliding surface: forward-Euler predictions
-    /// with both fields (or flow-then-reset for constrained sliding) and `halvings` bisections of
-    /// the segment between them for the surface. Ends sliding when the predictions no longer
-    /// straddle the surface, in favour of the mode whose prediction stays on its own side.
+    /// with both fields and `halvings` bisections of the segment between them for the surface;
+    /// sliding ends when the predictions no longer straddle the surface, in favour of the mode
+    /// whose prediction stays on its own side. After a jump (constrained sliding) the step is a
+    /// forward-Euler step followed by the reset, for as long as the field presses into the
+    /// guard.
     fn seed_step(&mut self, step: f64, halvings: u32) -> Result<(), Error> {
         let dt = step.min(self.t_end - self.t);
         let t1 = self.t + dt;
@@ -1122,10 +1124,14 @@ where
                 direction,
                 ..
             } => {
-                let f = mode_field(self.model, mode, self.t, &x0, &mut self.stats)?;
-                let p = x0 + f * dt;
-                let hp = self.surface(surface, t1, &p)?;
-                if hp * f64::from(direction) > 0.0 {
+                // Flow-then-reset (the seed's step "inferring jumps"), while the field still
+                // presses into the guard (the exit function of the engine, exact for contacts
+                // of any order where a one-step prediction is not).
+                let pressing =
+                    exit_values(self.model, self.motion, self.t, &x0, &mut self.stats)?[0];
+                if pressing > 0.0 {
+                    let f = mode_field(self.model, mode, self.t, &x0, &mut self.stats)?;
+                    let p = x0 + f * dt;
                     Ok(reset(
                         self.model,
                         mode,

@@ -1,0 +1,797 @@
+//! The main job: reproduces the seed paper's figures and tables. For the evaporator, the
+//! cam-follower (C = 0.02 and C = 0.01) and the bouncing ball it simulates fixed-step forward
+//! Euler without sliding handling (the chattering simulation of the seed's Figs. 10, 16, 21
+//! left), the seed's Algorithm 1, and the engine (Dormand–Prince with Filippov and constrained
+//! sliding), writes SVG plots (and PNG copies) and the CSV of every curve, and prints a table
+//! per model: steps, field evaluations, mode switches, time sliding, error against the exact
+//! reference (`examples/models`) and wall time.
+//!
+//! `cargo run --release --example seed_figures [output-folder]` (default `out/seed_figures`).
+
+mod models;
+
+use hybrid::{simulate, Options, SlidingMethod, State, Stats, Trajectory};
+use models::ball::{Ball, BallMode};
+use models::cam::{CamFollower, CamFollowerMode, Reference as CamReference};
+use models::evaporator::{Evaporator, EvaporatorMode, Reference};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::error::Error;
+use std::fmt::Debug;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+type Res<T> = Result<T, Box<dyn Error>>;
+
+/// One simulated method: its sampled curve and figures of merit.
+struct Run {
+    method: String,
+    /// `(t, x)` points: every step for fixed-step methods, dense output for the engine.
+    points: Vec<(f64, [f64; 2])>,
+    stats: Stats,
+    wall: f64,
+    error: f64,
+}
+
+fn samples<M: Copy + Debug>(traj: &Trajectory<M, 2>, dense: bool) -> Vec<(f64, [f64; 2])> {
+    let mut pts: Vec<(f64, [f64; 2])> = if dense {
+        traj.outputs
+            .iter()
+            .chain(traj.steps.iter())
+            .map(|s| (s.t, [s.x[0], s.x[1]]))
+            .collect()
+    } else {
+        traj.steps.iter().map(|s| (s.t, [s.x[0], s.x[1]])).collect()
+    };
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
+}
+
+/// Simulates and times one method. The error is the largest deviation of an accepted step from
+/// the exact state `exact(t)` (both components, absolute). At a jump the engine records the
+/// state before and after it at the same time; the one before is skipped, and the one after is
+/// compared with the nearest of the exact states at `t` and `t ∓ 1e-8` (event times of the
+/// engine at default tolerances agree with the exact ones to ~1e-9, which would otherwise count
+/// a whole jump as error).
+fn run<Md: hybrid::Model<2, 1>>(
+    method: &str,
+    model: &Md,
+    mode: Md::Mode,
+    x0: State<2>,
+    t_end: f64,
+    opts: &Options,
+    exact: &dyn Fn(f64) -> [f64; 2],
+) -> Res<Run> {
+    let dense = !opts.output_times.is_empty();
+    let start = Instant::now();
+    let traj = simulate(model, mode, 0.0, x0, t_end, opts)?;
+    let wall = start.elapsed().as_secs_f64();
+    let error = traj
+        .steps
+        .windows(2)
+        .filter(|w| w[1].t > w[0].t)
+        .map(|w| &w[0])
+        .chain(traj.steps.last())
+        .map(|s| {
+            [s.t - 1e-8, s.t, s.t + 1e-8]
+                .iter()
+                .map(|&t| {
+                    let e = exact(t.clamp(0.0, t_end));
+                    (s.x[0] - e[0]).abs().max((s.x[1] - e[1]).abs())
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    Ok(Run {
+        method: method.to_string(),
+        points: samples(&traj, dense),
+        stats: traj.stats,
+        wall,
+        error,
+    })
+}
+
+fn grid(t_end: f64, n: usize) -> Vec<f64> {
+    (0..=n).map(|k| t_end * k as f64 / n as f64).collect()
+}
+
+fn table(title: &str, runs: &[Run]) {
+    println!("\n{title}");
+    println!(
+        "| {:<50} | {:>7} | {:>11} | {:>8} | {:>7} | {:>9} | {:>9} |",
+        "method", "steps", "field evals", "switches", "sliding", "error", "wall"
+    );
+    println!(
+        "|{:-<52}|{:->9}|{:->13}|{:->10}|{:->9}|{:->11}|{:->11}|",
+        "", "", "", "", "", "", ""
+    );
+    for r in runs {
+        println!(
+            "| {:<50} | {:>7} | {:>11} | {:>8} | {:>7.3} | {:>9.2e} | {:>6.2} ms |",
+            r.method,
+            r.stats.steps_accepted,
+            r.stats.field_evaluations,
+            r.stats.mode_switches,
+            r.stats.sliding_time,
+            r.error,
+            r.wall * 1e3
+        );
+    }
+}
+
+fn write_csv(dir: &Path, name: &str, run: &Run, columns: [&str; 2]) -> Res<()> {
+    let mut w = csv::Writer::from_path(dir.join(format!("{name}.csv")))?;
+    w.write_record(["t", columns[0], columns[1]])?;
+    for (t, x) in &run.points {
+        w.write_record([t.to_string(), x[0].to_string(), x[1].to_string()])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figures as data, drawn to SVG and PNG by one function.
+
+struct Curve {
+    label: String,
+    points: Vec<(f64, f64)>,
+    color: RGBColor,
+}
+
+struct Panel {
+    title: String,
+    x_label: String,
+    y_label: String,
+    curves: Vec<Curve>,
+    /// Optional fixed x range.
+    x_range: Option<(f64, f64)>,
+    /// Optional fixed y range.
+    y_range: Option<(f64, f64)>,
+}
+
+struct Figure {
+    name: String,
+    rows: usize,
+    cols: usize,
+    panels: Vec<Panel>,
+}
+
+const EULER: RGBColor = RGBColor(214, 39, 40);
+const ENGINE: RGBColor = RGBColor(31, 119, 180);
+const SEED: RGBColor = RGBColor(44, 160, 44);
+const GUIDE: RGBColor = RGBColor(120, 120, 120);
+
+fn curve(label: &str, color: RGBColor, points: Vec<(f64, f64)>) -> Curve {
+    Curve {
+        label: label.to_string(),
+        points,
+        color,
+    }
+}
+
+fn panel(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Panel {
+    Panel {
+        title: title.to_string(),
+        x_label: x.to_string(),
+        y_label: y.to_string(),
+        curves,
+        x_range: None,
+        y_range: None,
+    }
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let pad = ((hi - lo) * 0.05).max(1e-12);
+    (lo - pad, hi + pad)
+}
+
+/// Clips a polyline to the rectangle `(x0, x1, y0, y1)` (Liang–Barsky per segment): the
+/// pieces that lie inside, cut exactly at the border, so no line leaves its panel.
+fn clip(points: &[(f64, f64)], (x0, x1, y0, y1): (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for w in points.windows(2) {
+        let ((ax, ay), (bx, by)) = (w[0], w[1]);
+        let (dx, dy) = (bx - ax, by - ay);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut visible = true;
+        for (p, q) in [(-dx, ax - x0), (dx, x1 - ax), (-dy, ay - y0), (dy, y1 - ay)] {
+            if p == 0.0 {
+                visible &= q >= 0.0;
+            } else if p < 0.0 {
+                t0 = t0.max(q / p);
+            } else {
+                t1 = t1.min(q / p);
+            }
+        }
+        if !visible || t0 > t1 {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current.clear();
+            continue;
+        }
+        let start = (ax + t0 * dx, ay + t0 * dy);
+        let end = (ax + t1 * dx, ay + t1 * dy);
+        if current.last() != Some(&start) {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current = vec![start];
+        }
+        current.push(end);
+        if t1 < 1.0 {
+            pieces.push(std::mem::take(&mut current));
+        }
+    }
+    if current.len() > 1 {
+        pieces.push(current);
+    }
+    pieces
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Res<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (x0, x1) = p
+        .x_range
+        .unwrap_or_else(|| bounds(p.curves.iter().flat_map(|c| c.points.iter().map(|q| q.0))));
+    let (y0, y1) = p
+        .y_range
+        .unwrap_or_else(|| bounds(p.curves.iter().flat_map(|c| c.points.iter().map(|q| q.1))));
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style(("sans-serif", 13))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for c in &p.curves {
+        let color = c.color;
+        let pieces = clip(&c.points, (x0, x1, y0, y1));
+        for (k, piece) in pieces.into_iter().enumerate() {
+            // Width 1: wider polylines get long miter spikes at the acute corners of chatter.
+            let series = chart.draw_series(LineSeries::new(piece, color.stroke_width(1)))?;
+            if k == 0 {
+                series.label(c.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Res<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    for (area, p) in root
+        .split_evenly((fig.rows, fig.cols))
+        .iter()
+        .zip(&fig.panels)
+    {
+        draw_panel(area, p)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn render(dir: &Path, fig: &Figure) -> Res<()> {
+    let size = (560 * fig.cols as u32, 380 * fig.rows as u32);
+    let svg = dir.join(format!("{}.svg", fig.name));
+    draw(SVGBackend::new(&svg, size).into_drawing_area(), fig)?;
+    let png = dir.join(format!("{}.png", fig.name));
+    draw(BitMapBackend::new(&png, size).into_drawing_area(), fig)?;
+    println!("wrote {}", svg.display());
+    Ok(())
+}
+
+fn component(run: &Run, i: usize, t_range: (f64, f64)) -> Vec<(f64, f64)> {
+    run.points
+        .iter()
+        .filter(|(t, _)| *t >= t_range.0 && *t <= t_range.1)
+        .map(|(t, x)| (*t, x[i]))
+        .collect()
+}
+
+fn phase(
+    run: &Run,
+    t_range: (f64, f64),
+    f: impl Fn(f64, [f64; 2]) -> (f64, f64),
+) -> Vec<(f64, f64)> {
+    run.points
+        .iter()
+        .filter(|(t, _)| *t >= t_range.0 && *t <= t_range.1)
+        .map(|(t, x)| f(*t, *x))
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+
+fn evaporator(dir: &Path) -> Res<()> {
+    let m = Evaporator::default();
+    let r = Reference::new(&m);
+    let t_end = 60.0;
+    let exact = |t: f64| r.state(&m, t);
+    let exact = &exact;
+    let x0 = Evaporator::state(0.0, 0.0);
+    let step = 0.025;
+    let runs = vec![
+        run(
+            "forward Euler, T = 0.025 (naive)",
+            &m,
+            EvaporatorMode::Closed,
+            x0,
+            t_end,
+            &Options::naive_euler(step),
+            exact,
+        )?,
+        run(
+            "seed Algorithm 1 (Euler T = 0.025, 20 halvings)",
+            &m,
+            EvaporatorMode::Closed,
+            x0,
+            t_end,
+            &Options {
+                method: hybrid::Method::Euler { step },
+                sliding: SlidingMethod::SeedBisection { step, halvings: 20 },
+                ..Options::default()
+            },
+            exact,
+        )?,
+        run(
+            "engine (Dormand-Prince 5(4), Filippov)",
+            &m,
+            EvaporatorMode::Closed,
+            x0,
+            t_end,
+            &Options {
+                output_times: grid(t_end, 3000),
+                ..Options::default()
+            },
+            exact,
+        )?,
+    ];
+    table(
+        &format!(
+            "Evaporator (seed Fig. 10 parameters, Lth = {}), t in [0, {t_end}], largest error of a step \
+             against the closed-form reference",
+            m.lth
+        ),
+        &runs,
+    );
+    for (run, name) in runs.iter().zip(["euler", "seed", "engine"]) {
+        write_csv(
+            dir,
+            &format!("evaporator_{name}"),
+            run,
+            ["level", "momentum"],
+        )?;
+    }
+    let reference: Vec<(f64, [f64; 2])> = grid(t_end, 3000)
+        .iter()
+        .map(|&t| (t, r.state(&m, t)))
+        .collect();
+    let all = (0.0, t_end);
+    let lth = |t0: f64, t1: f64| curve("overflow level Lth", GUIDE, vec![(t0, m.lth), (t1, m.lth)]);
+    render(
+        dir,
+        &Figure {
+            name: "evaporator_time".into(),
+            rows: 2,
+            cols: 2,
+            panels: vec![
+                panel(
+                    "Level, forward Euler T = 0.025 (cf. seed Fig. 10)",
+                    "t",
+                    "L",
+                    vec![
+                        lth(0.0, t_end),
+                        curve("forward Euler", EULER, component(&runs[0], 0, all)),
+                    ],
+                ),
+                panel(
+                    "Level, engine (cf. seed Fig. 20)",
+                    "t",
+                    "L",
+                    vec![
+                        lth(0.0, t_end),
+                        curve("engine", ENGINE, component(&runs[2], 0, all)),
+                    ],
+                ),
+                panel(
+                    "Momentum, forward Euler T = 0.025",
+                    "t",
+                    "p",
+                    vec![curve("forward Euler", EULER, component(&runs[0], 1, all))],
+                ),
+                panel(
+                    "Momentum, engine vs exact",
+                    "t",
+                    "p",
+                    vec![
+                        curve(
+                            "exact",
+                            GUIDE,
+                            reference.iter().map(|(t, x)| (*t, x[1])).collect(),
+                        ),
+                        curve("engine", ENGINE, component(&runs[2], 1, all)),
+                    ],
+                ),
+            ],
+        },
+    )?;
+    let zoom = (14.0, 16.0);
+    let mut left = panel(
+        "Zoom t in [14, 16]: Euler chatters across L = Lth",
+        "t",
+        "L",
+        vec![
+            lth(zoom.0, zoom.1),
+            curve("forward Euler", EULER, component(&runs[0], 0, zoom)),
+        ],
+    );
+    let mut right = panel(
+        "Zoom t in [14, 16]: engine slides on L = Lth",
+        "t",
+        "L",
+        vec![
+            lth(zoom.0, zoom.1),
+            curve("engine", ENGINE, component(&runs[2], 0, zoom)),
+            curve("seed Algorithm 1", SEED, component(&runs[1], 0, zoom)),
+        ],
+    );
+    left.y_range = Some((0.1496, 0.1504));
+    right.y_range = left.y_range;
+    render(
+        dir,
+        &Figure {
+            name: "evaporator_zoom".into(),
+            rows: 1,
+            cols: 2,
+            panels: vec![left, right],
+        },
+    )?;
+    let lp = |_t: f64, x: [f64; 2]| (x[0], x[1]);
+    let late = (13.0, t_end);
+    let mut left = panel(
+        "Phase portrait near L = Lth, forward Euler (cf. seed Fig. 21 left)",
+        "L",
+        "p",
+        vec![curve("forward Euler", EULER, phase(&runs[0], late, lp))],
+    );
+    let mut right = panel(
+        "Phase portrait near L = Lth, engine (cf. seed Fig. 21 right)",
+        "L",
+        "p",
+        vec![
+            curve("engine", ENGINE, phase(&runs[2], late, lp)),
+            curve(
+                "rest point on the surface",
+                GUIDE,
+                vec![
+                    (m.lth - 1e-5, m.rest_momentum()),
+                    (m.lth + 1e-5, m.rest_momentum()),
+                ],
+            ),
+        ],
+    );
+    for p in [&mut left, &mut right] {
+        p.x_range = Some((m.lth - 3e-4, m.lth + 3e-4));
+        p.y_range = Some((0.08, 0.092));
+    }
+    render(
+        dir,
+        &Figure {
+            name: "evaporator_phase".into(),
+            rows: 1,
+            cols: 2,
+            panels: vec![left, right],
+        },
+    )?;
+    Ok(())
+}
+
+fn cam(dir: &Path, c: f64) -> Res<()> {
+    let m = CamFollower {
+        c,
+        ..CamFollower::default()
+    };
+    let t_end = 1.0;
+    let r = CamReference::new(&m, t_end);
+    let exact = |t: f64| r.state(t);
+    let exact = &exact;
+    let x0 = CamFollower::state(0.0, 0.0);
+    let step = 0.01;
+    let runs = vec![
+        run(
+            "forward Euler, T = 0.01 (naive)",
+            &m,
+            CamFollowerMode::Free,
+            x0,
+            t_end,
+            &Options::naive_euler(step),
+            exact,
+        )?,
+        run(
+            "seed Algorithm 1 (Euler T = 0.01)",
+            &m,
+            CamFollowerMode::Free,
+            x0,
+            t_end,
+            &Options {
+                method: hybrid::Method::Euler { step },
+                sliding: SlidingMethod::SeedBisection { step, halvings: 20 },
+                ..Options::default()
+            },
+            exact,
+        )?,
+        run(
+            "engine (Dormand-Prince 5(4), constrained)",
+            &m,
+            CamFollowerMode::Free,
+            x0,
+            t_end,
+            &Options {
+                output_times: grid(t_end, 3000),
+                ..Options::default()
+            },
+            exact,
+        )?,
+    ];
+    table(
+        &format!(
+            "Cam-follower (R = {}, m = {}, C = {c}), t in [0, {t_end}], largest error of a step \
+             against the semi-analytic reference",
+            m.r, m.m
+        ),
+        &runs,
+    );
+    let tag = if c == 0.02 { "c002" } else { "c001" };
+    for (run, name) in runs.iter().zip(["euler", "seed", "engine"]) {
+        write_csv(
+            dir,
+            &format!("cam_{tag}_{name}"),
+            run,
+            ["v_rod", "f_spring"],
+        )?;
+    }
+    let cam_x: Vec<(f64, f64)> = grid(t_end, 2000).iter().map(|&t| (t, m.cam(t).0)).collect();
+    let cam_v: Vec<(f64, f64)> = grid(t_end, 2000).iter().map(|&t| (t, m.cam(t).1)).collect();
+    let all = (0.0, t_end);
+    let pos = |run: &Run| phase(run, all, |t, x| (t, m.c * x[1]));
+    let fig = if c == 0.02 { "15" } else { "16" };
+    render(
+        dir,
+        &Figure {
+            name: format!("cam_{tag}"),
+            rows: 2,
+            cols: 2,
+            panels: vec![
+                panel(
+                    &format!("C = {c}: positions, forward Euler T = 0.01 (cf. seed Fig. {fig})"),
+                    "t",
+                    "x",
+                    vec![
+                        curve("cam", GUIDE, cam_x.clone()),
+                        curve("rod, Euler", EULER, pos(&runs[0])),
+                    ],
+                ),
+                panel(
+                    &format!("C = {c}: positions, engine (cf. seed Figs. 22, 23)"),
+                    "t",
+                    "x",
+                    vec![
+                        curve("cam", GUIDE, cam_x),
+                        curve("rod, engine", ENGINE, pos(&runs[2])),
+                    ],
+                ),
+                panel(
+                    "velocities, forward Euler",
+                    "t",
+                    "v",
+                    vec![
+                        curve("cam", GUIDE, cam_v.clone()),
+                        curve("rod, Euler", EULER, component(&runs[0], 0, all)),
+                    ],
+                ),
+                panel(
+                    "velocities, engine: sliding along v_rod = v_cam",
+                    "t",
+                    "v",
+                    vec![
+                        curve("cam", GUIDE, cam_v),
+                        curve("rod, engine", ENGINE, component(&runs[2], 0, all)),
+                    ],
+                ),
+            ],
+        },
+    )?;
+    Ok(())
+}
+
+fn ball(dir: &Path) -> Res<()> {
+    let x0 = Ball::state(1.0, 0.0);
+    let t_end = 5.0;
+    let mut all_runs = Vec::new();
+    for e in [0.8, 1.0] {
+        let m = Ball {
+            e,
+            ..Ball::default()
+        };
+        let exact = |t: f64| {
+            if e < 1.0 {
+                m.inelastic_state(1.0, t)
+            } else {
+                m.elastic_state(1.0, t)
+            }
+        };
+        let exact = &exact;
+        let runs = vec![
+            run(
+                &format!("forward Euler, T = 0.01 (naive), e = {e}"),
+                &m,
+                BallMode::Flight,
+                x0,
+                t_end,
+                &Options::naive_euler(0.01),
+                exact,
+            )?,
+            run(
+                &format!("engine (Dormand-Prince 5(4)), e = {e}"),
+                &m,
+                BallMode::Flight,
+                x0,
+                t_end,
+                &Options {
+                    output_times: grid(t_end, 3000),
+                    ..Options::default()
+                },
+                exact,
+            )?,
+        ];
+        all_runs.push((e, runs));
+    }
+    for (e, runs) in &all_runs {
+        table(
+            &format!(
+                "Bouncing ball (e = {e}), t in [0, {t_end}], largest error of a step against \
+                 the closed form"
+            ),
+            runs,
+        );
+        for (run, name) in runs.iter().zip(["euler", "engine"]) {
+            write_csv(
+                dir,
+                &format!("ball_e{}_{name}", if *e < 1.0 { "08" } else { "1" }),
+                run,
+                ["height", "velocity"],
+            )?;
+        }
+    }
+    let all = (0.0, t_end);
+    let [(_, inelastic), (_, elastic)] = &all_runs[..] else {
+        unreachable!()
+    };
+    render(
+        dir,
+        &Figure {
+            name: "ball".into(),
+            rows: 2,
+            cols: 2,
+            panels: vec![
+                panel(
+                    "e = 0.8: height (cf. seed Fig. 3); the engine rests past the Zeno time",
+                    "t",
+                    "x",
+                    vec![
+                        curve("forward Euler", EULER, component(&inelastic[0], 0, all)),
+                        curve("engine", ENGINE, component(&inelastic[1], 0, all)),
+                    ],
+                ),
+                panel(
+                    "e = 0.8: phase portrait (cf. seed Fig. 4)",
+                    "x",
+                    "v",
+                    vec![
+                        curve(
+                            "forward Euler",
+                            EULER,
+                            phase(&inelastic[0], all, |_, x| (x[0], x[1])),
+                        ),
+                        curve(
+                            "engine",
+                            ENGINE,
+                            phase(&inelastic[1], all, |_, x| (x[0], x[1])),
+                        ),
+                    ],
+                ),
+                panel(
+                    "e = 1: height; Euler gains energy at every bounce",
+                    "t",
+                    "x",
+                    vec![
+                        curve("forward Euler", EULER, component(&elastic[0], 0, all)),
+                        curve("engine", ENGINE, component(&elastic[1], 0, all)),
+                    ],
+                ),
+                panel(
+                    "e = 1: phase portrait",
+                    "x",
+                    "v",
+                    vec![
+                        curve(
+                            "forward Euler",
+                            EULER,
+                            phase(&elastic[0], all, |_, x| (x[0], x[1])),
+                        ),
+                        curve(
+                            "engine",
+                            ENGINE,
+                            phase(&elastic[1], all, |_, x| (x[0], x[1])),
+                        ),
+                    ],
+                ),
+            ],
+        },
+    )?;
+    Ok(())
+}
+
+fn main() -> Res<()> {
+    let dir = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "out/seed_figures".into()),
+    );
+    std::fs::create_dir_all(&dir)?;
+    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+        .map_err(|_| "the embedded DejaVu font did not load")?;
+    evaporator(&dir)?;
+    cam(&dir, 0.02)?;
+    cam(&dir, 0.01)?;
+    ball(&dir)?;
+    println!("\nfigures and CSV in {}", dir.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip;
+
+    #[test]
+    fn clip_keeps_pieces_inside() {
+        let pts = vec![(-1.0, 0.5), (0.5, 0.5), (0.6, 2.0), (0.7, 0.5), (2.0, 0.5)];
+        let pieces = clip(&pts, (0.0, 1.0, 0.0, 1.0));
+        for p in &pieces {
+            for q in p {
+                assert!(
+                    q.0 >= -1e-12 && q.0 <= 1.0 + 1e-12 && q.1 >= -1e-12 && q.1 <= 1.0 + 1e-12,
+                    "{pieces:?}"
+                );
+            }
+        }
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+    }
+}
