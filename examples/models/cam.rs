@@ -119,11 +119,9 @@ impl Reference {
         let mut events = Vec::new();
         let mut pieces = vec![Piece::OnCam(0.0)];
         let mut t = 0.0;
-        'riding: loop {
-            let Some(t_lift) = first_fall(|s| m.normal_force_on_cam(s), t + 1e-9, t_end, 1e-4)
-            else {
-                break;
-            };
+        'riding: while let Some(t_lift) =
+            first_fall(|s| m.normal_force_on_cam(s), t + 1e-9, t_end, 1e-4)
+        {
             events.push(CamEvent::LiftOff(t_lift));
             let (x, v, _) = m.cam(t_lift);
             let (mut t0, mut z0) = (t_lift, Vector2::new(v, x / m.c));
