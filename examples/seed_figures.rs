@@ -513,6 +513,106 @@ fn evaporator(dir: &Path) -> Res<()> {
     Ok(())
 }
 
+/// Seed Fig. 8: the overflow below the open mode's steady level (`Lth = 0.08 < 0.0833`): one
+/// crossing, then the tank settles in the open mode. The exact solution is closed form before
+/// the crossing and a linear system after it (`Reference::open_system`).
+fn evaporator_settling(dir: &Path) -> Res<()> {
+    let m = Evaporator {
+        lth: 0.08,
+        ..Evaporator::default()
+    };
+    let t_end = 60.0;
+    let t_cross = -m.rb * m.c * (1.0 - m.lth / (m.fin * m.rb)).ln();
+    let (a, b) = Reference::open_system(&m);
+    let x_star = -a.try_inverse().ok_or("singular open system")? * b;
+    let exact = move |t: f64| {
+        if t <= t_cross {
+            [m.fin * m.rb * (1.0 - (-t / (m.rb * m.c)).exp()), 0.0]
+        } else {
+            let x0 = hybrid::nalgebra::Vector2::new(m.lth, 0.0);
+            let x = x_star + (a * (t - t_cross)).exp() * (x0 - x_star);
+            [x[0], x[1]]
+        }
+    };
+    let exact = &exact;
+    let x0 = Evaporator::state(0.0, 0.0);
+    let runs = vec![
+        run(
+            "forward Euler, T = 0.025 (naive)",
+            &m,
+            EvaporatorMode::Closed,
+            x0,
+            t_end,
+            &Options::naive_euler(0.025),
+            exact,
+        )?,
+        run(
+            "engine (Dormand-Prince 5(4), Filippov)",
+            &m,
+            EvaporatorMode::Closed,
+            x0,
+            t_end,
+            &Options {
+                output_times: grid(t_end, 1500),
+                ..Options::default()
+            },
+            exact,
+        )?,
+    ];
+    table(
+        &format!(
+            "Evaporator, Lth = {} below the open steady level (seed Fig. 8), t in [0, {t_end}], \
+             largest error of a step against the exact solution",
+            m.lth
+        ),
+        &runs,
+    );
+    for (run, name) in runs.iter().zip(["euler", "engine"]) {
+        write_csv(
+            dir,
+            &format!("evaporator_fig8_{name}"),
+            run,
+            ["level", "momentum"],
+        )?;
+    }
+    let all = (0.0, t_end);
+    let lth = curve(
+        "overflow level Lth",
+        GUIDE,
+        vec![(0.0, m.lth), (t_end, m.lth)],
+    );
+    render(
+        dir,
+        &Figure {
+            name: "evaporator_fig8".into(),
+            rows: 1,
+            cols: 2,
+            panels: vec![
+                panel(
+                    "Lth = 0.08: level (cf. seed Fig. 8)",
+                    "t",
+                    "L",
+                    vec![
+                        curve("overflow level Lth", GUIDE, lth.points.clone()),
+                        curve("forward Euler", EULER, component(&runs[0], 0, all)),
+                        curve("engine", ENGINE, component(&runs[1], 0, all)),
+                    ],
+                ),
+                panel(
+                    "Lth = 0.08: momentum",
+                    "t",
+                    "p",
+                    vec![
+                        curve("forward Euler", EULER, component(&runs[0], 1, all)),
+                        curve("engine", ENGINE, component(&runs[1], 1, all)),
+                    ],
+                ),
+            ],
+        },
+    )?;
+    Ok(())
+}
+
 fn cam(dir: &Path, c: f64) -> Res<()> {
     let m = CamFollower {
         c,
@@ -769,6 +869,7 @@ fn main() -> Res<()> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
         .map_err(|_| "the embedded DejaVu font did not load")?;
     evaporator(&dir)?;
+    evaporator_settling(&dir)?;
     cam(&dir, 0.02)?;
     cam(&dir, 0.01)?;
     ball(&dir)?;

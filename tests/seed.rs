@@ -75,6 +75,33 @@ fn evaporator_slides_onto_the_closed_form_motion() {
 }
 
 #[test]
+fn evaporator_with_the_overflow_below_the_open_steady_level_settles_open() {
+    // Seed Fig. 8: Lth = 0.08 < fin/(1/Rb + 1/Rpipe) = 0.0833. One crossing at the closed-form
+    // time, then the open mode's rest point (L, p) = (0.0833, (I/Rpipe) L).
+    let m = Evaporator {
+        lth: 0.08,
+        ..Evaporator::default()
+    };
+    let traj = simulate(
+        &m,
+        EvaporatorMode::Closed,
+        0.0,
+        Evaporator::state(0.0, 0.0),
+        400.0,
+        &tight(),
+    )
+    .unwrap();
+    assert_eq!(traj.events.len(), 1);
+    assert_eq!(traj.events[0].kind, EventKind::Crossing);
+    let t_cross = -m.rb * m.c * (1.0 - m.lth / (m.fin * m.rb)).ln();
+    assert!((traj.events[0].t - t_cross).abs() < 1e-9);
+    let level = m.fin / (1.0 / m.rb + 1.0 / m.rpipe);
+    assert!((traj.last.x[0] - level).abs() < 1e-6, "{:?}", traj.last.x);
+    assert!((traj.last.x[1] - m.inertia / m.rpipe * level).abs() < 1e-6);
+    assert_eq!(traj.last.motion, Motion::Mode(EvaporatorMode::Open));
+}
+
+#[test]
 fn evaporator_is_chatter_free_while_fixed_step_euler_chatters() {
     let m = Evaporator::default();
     let x0 = Evaporator::state(0.0, 0.0);

@@ -74,9 +74,11 @@ fn field_arm(enum_name: &Ident, n: usize, def: &ModelDef, mode: &CheckedMode) ->
         match item {
             BodyItem::Let(b) => stmts.push(binding(b)),
             BodyItem::Derivative { expr, .. } => {
-                let i = *deriv.next().expect("one index per derivative");
-                let tmp = format_ident!("__hybrid_d{}", i);
-                stmts.push(quote_spanned! {expr.span()=> let #tmp: f64 = #expr; });
+                // `check` resolved every derivative of a model that reaches expansion.
+                if let Some(i) = deriv.next() {
+                    let tmp = format_ident!("__hybrid_d{}", i);
+                    stmts.push(quote_spanned! {expr.span()=> let #tmp: f64 = #expr; });
+                }
             }
             BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
         }
