@@ -1,7 +1,8 @@
 //! The seed's evaporator written three ways for the generated-code benchmark: with the macro,
 //! as a careful hand-written implementation of the contract, and dynamically (boxed closures
 //! behind `dyn`, modes as indices into vectors). All three perform the same floating-point
-//! operations, so their trajectories are bit-identical.
+//! operations (including the exact rate of the surface, `dh/dt = L'`, which the macro derives),
+//! so their trajectories are bit-identical.
 
 use hybrid::nalgebra::vector;
 use hybrid::{Direction, Model, State, Transition, Watch};
@@ -80,6 +81,10 @@ impl Model<2, 1> for EvaporatorHand {
         x[0] - self.lth
     }
     #[inline]
+    fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
+        f[0]
+    }
+    #[inline]
     fn watch(&self, _mode: Overflow, _i: usize) -> Watch {
         Watch::Either
     }
@@ -101,11 +106,13 @@ impl Model<2, 1> for EvaporatorHand {
 
 type Field = Box<dyn Fn(f64, &State<2>) -> State<2>>;
 type Surface = Box<dyn Fn(f64, &State<2>) -> f64>;
+type Rate = Box<dyn Fn(f64, &State<2>, &State<2>) -> f64>;
 
 /// The dynamic evaporator: fields and surface as boxed closures, modes as indices.
 pub struct EvaporatorDyn {
     fields: Vec<Field>,
     surface: Surface,
+    rate: Rate,
 }
 
 impl Default for EvaporatorDyn {
@@ -124,6 +131,7 @@ impl Default for EvaporatorDyn {
         EvaporatorDyn {
             fields: vec![closed, open],
             surface: Box::new(move |_t, x: &State<2>| x[0] - lth),
+            rate: Box::new(|_t, _x: &State<2>, f: &State<2>| f[0]),
         }
     }
 }
@@ -135,6 +143,9 @@ impl Model<2, 1> for EvaporatorDyn {
     }
     fn surface(&self, _i: usize, t: f64, x: &State<2>) -> f64 {
         (self.surface)(t, x)
+    }
+    fn surface_rate(&self, _i: usize, t: f64, x: &State<2>, f: &State<2>) -> f64 {
+        (self.rate)(t, x, f)
     }
     fn watch(&self, _mode: usize, _i: usize) -> Watch {
         Watch::Either

@@ -130,12 +130,10 @@ pub trait Model<const N: usize, const S: usize> {
     /// The default is the central difference along the flow direction,
     /// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ` with `δ = ε^{1/3} (1+‖x‖∞)/(1+‖f‖∞)`,
     /// whose error is `O(δ²)` (relative error about `1e-10` for smooth surfaces).
-    /// Override it when the gradient is known in closed form.
+    /// Override it when the gradient is known in closed form (the `model!` macro does, for
+    /// every surface whose expression it can differentiate).
     fn surface_rate(&self, i: usize, t: f64, x: &State<N>, f: &State<N>) -> f64 {
-        let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
-        let plus = self.surface(i, t + delta, &(x + f * delta));
-        let minus = self.surface(i, t - delta, &(x - f * delta));
-        (plus - minus) / (2.0 * delta)
+        rate_by_difference(self, i, t, x, f)
     }
 
     /// Which crossings of surface `i` are events while in `mode`.
@@ -173,4 +171,23 @@ pub trait Model<const N: usize, const S: usize> {
     fn visit_parameters(&self, visit: &mut dyn FnMut(&'static str, f64)) {
         let _ = visit;
     }
+}
+
+/// The rate `dh_i/dt` along `f` by the central difference along the flow direction,
+/// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ`, `δ = ε^{1/3} (1+‖x‖∞)/(1+‖f‖∞)`: the default of
+/// [`Model::surface_rate`], available to implementations that know only some rates exactly.
+pub fn rate_by_difference<Md, const N: usize, const S: usize>(
+    model: &Md,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+) -> f64
+where
+    Md: Model<N, S> + ?Sized,
+{
+    let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+    let plus = model.surface(i, t + delta, &(x + f * delta));
+    let minus = model.surface(i, t - delta, &(x - f * delta));
+    (plus - minus) / (2.0 * delta)
 }

@@ -104,6 +104,32 @@ impl ::hybrid::Model<2usize, 1usize> for BouncingBall {
             _ => f64::NAN,
         }
     }
+    /// Exact rates `dh/dt = ∂h/∂t + ∇h·f`, differentiated by the macro; the central
+    /// difference for surfaces it cannot differentiate.
+    #[inline]
+    #[allow(unused_variables, unused_parens, clippy::all)]
+    fn surface_rate(
+        &self,
+        __surface: usize,
+        t: f64,
+        __x: &::hybrid::State<2usize>,
+        __f: &::hybrid::State<2usize>,
+    ) -> f64 {
+        let g: f64 = self.g;
+        let e: f64 = self.e;
+        let height: f64 = __x[0usize];
+        let velocity: f64 = __x[1usize];
+        match __surface {
+            0usize => __f[0usize],
+            _ => {
+                ::hybrid::rate_by_difference::<
+                    Self,
+                    2usize,
+                    1usize,
+                >(self, __surface, t, __x, __f)
+            }
+        }
+    }
     #[inline]
     fn watch(&self, __mode: BouncingBallMode, __surface: usize) -> ::hybrid::Watch {
         match __mode {

@@ -7,6 +7,7 @@
 
 use crate::ast::*;
 use crate::check::{Checked, CheckedMode, Dir};
+use crate::rate::{derivative, Deriv, Names};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned;
@@ -435,6 +436,47 @@ pub fn expand(checked: &Checked) -> TokenStream {
         let expr = &s.expr;
         quote_spanned! {expr.span()=> #i => { let __hybrid_h: f64 = #expr; __hybrid_h } }
     });
+    let states: Vec<&Ident> = def.states.iter().map(|s| &s.name).collect();
+    let params: Vec<&Ident> = def.params.iter().map(|p| &p.name).collect();
+    let names = Names {
+        states: &states,
+        params: &params,
+    };
+    let rate_arms: Vec<TokenStream> = def
+        .surfaces
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| {
+            let d = match derivative(&s.expr, &names)? {
+                Deriv::Zero => quote! { 0.0 },
+                Deriv::Expr(d) => d,
+            };
+            Some(quote! { #i => #d, })
+        })
+        .collect();
+    let surface_rate = if rate_arms.is_empty() {
+        quote! {}
+    } else {
+        quote! {
+            /// Exact rates `dh/dt = ∂h/∂t + ∇h·f`, differentiated by the macro; the central
+            /// difference for surfaces it cannot differentiate.
+            #[inline]
+            #[allow(unused_variables, unused_parens, clippy::all)]
+            fn surface_rate(
+                &self,
+                __surface: usize,
+                t: f64,
+                __x: &::hybrid::State<#n>,
+                __f: &::hybrid::State<#n>,
+            ) -> f64 {
+                #bind
+                match __surface {
+                    #(#rate_arms)*
+                    _ => ::hybrid::rate_by_difference::<Self, #n, #s_count>(self, __surface, t, __x, __f),
+                }
+            }
+        }
+    };
     let watch_arms = checked
         .modes
         .iter()
@@ -508,6 +550,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
                     _ => f64::NAN,
                 }
             }
+
+            #surface_rate
 
             #[inline]
             fn watch(&self, __mode: #enum_name, __surface: usize) -> ::hybrid::Watch {

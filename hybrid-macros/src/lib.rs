@@ -11,6 +11,7 @@ mod ast;
 mod check;
 mod expand;
 mod parse;
+mod rate;
 
 use proc_macro2::TokenStream;
 

@@ -1,4 +1,6 @@
-//! Hand-written models implementing the contract, with their closed-form solutions.
+//! Hand-written models implementing the contract, with their closed-form solutions. Each
+//! gives its switching functions' rates exactly, as a careful implementation would (and as the
+//! macro generates them).
 #![allow(dead_code)]
 
 use hybrid::nalgebra::vector;
@@ -39,6 +41,9 @@ impl Model<1, 1> for Attracting {
     }
     fn surface(&self, _i: usize, _t: f64, x: &State<1>) -> f64 {
         x[0]
+    }
+    fn surface_rate(&self, _i: usize, _t: f64, _x: &State<1>, f: &State<1>) -> f64 {
+        f[0]
     }
     fn watch(&self, _mode: Side, _i: usize) -> Watch {
         Watch::Either
@@ -90,6 +95,9 @@ impl Model<2, 1> for Filippov2d {
     fn surface(&self, _i: usize, _t: f64, x: &State<2>) -> f64 {
         x[1]
     }
+    fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
+        f[1]
+    }
     fn watch(&self, _mode: Side, _i: usize) -> Watch {
         Watch::Either
     }
@@ -116,6 +124,9 @@ impl Model<2, 1> for Oscillator {
     }
     fn surface(&self, _i: usize, _t: f64, x: &State<2>) -> f64 {
         x[0]
+    }
+    fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
+        f[0]
     }
     fn watch(&self, _mode: Side, _i: usize) -> Watch {
         Watch::Either
@@ -157,6 +168,9 @@ impl Model<2, 1> for BouncingBall {
     }
     fn surface(&self, _i: usize, _t: f64, x: &State<2>) -> f64 {
         x[0]
+    }
+    fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
+        f[0]
     }
     fn watch(&self, mode: Ball, _i: usize) -> Watch {
         match mode {
@@ -221,6 +235,10 @@ impl Model<2, 1> for RodOnFloor {
     }
     fn surface(&self, _i: usize, t: f64, x: &State<2>) -> f64 {
         x[0] - self.floor(t).0
+    }
+    /// `d/dt (y − A sin ωt) = v − A ω cos ωt`, in the operation order the macro generates.
+    fn surface_rate(&self, _i: usize, t: f64, _x: &State<2>, f: &State<2>) -> f64 {
+        f[0] - self.a * ((self.omega * t).sin_cos().1 * (self.omega * 1.0))
     }
     fn watch(&self, _mode: Free, _i: usize) -> Watch {
         Watch::Falling

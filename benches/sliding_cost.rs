@@ -1,0 +1,157 @@
+//! Sliding cost vs the limit: the engine following a sliding motion (Filippov's equivalent
+//! field on the surface, projection, exit monitoring) against the reduced smooth ODE on the
+//! surface integrated directly by the same Dormand–Prince stepper at the same tolerance.
+//!
+//! * evaporator: from the sliding start on `L = Lth` (seed Fig. 10 parameters, `Lth = 0.15`)
+//!   for 200 time units, vs `p' = −(Rpipe/I) p + I (fin − Lth/Rb) Lth / p`;
+//! * the 2-D closed-form Filippov system of the tests: sliding from `(0, 0)` at `t = 1` to
+//!   `t = 1.7` (exit at 1.75), vs `x₁' = 2/(2 − x₁)`.
+//!
+//! `cargo bench --bench sliding_cost`; ratios in BENCHMARKS.md.
+
+#[path = "../examples/models/mod.rs"]
+mod models;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use hybrid::{simulate, Motion, Options};
+use models::evaporator::{Evaporator, EvaporatorMode, Reference};
+use std::hint::black_box;
+
+hybrid::model! {
+    /// The evaporator's sliding motion reduced to the surface `L = Lth`.
+    model EvaporatorOnSurface {
+        param rb: f64 = 1.0;
+        param rpipe: f64 = 0.5;
+        param inertia: f64 = 0.5;
+        param fin: f64 = 0.25;
+        param lth: f64 = 0.15;
+        state momentum;
+        mode Sliding {
+            d(momentum) = -rpipe / inertia * momentum
+                + inertia * (fin - lth / rb) * lth / momentum;
+        }
+    }
+}
+
+hybrid::model! {
+    /// The 2-D Filippov system of `tests/common`: below `f = (2, 1 − x₁)`, above `(0, −1)`.
+    model Filippov2d {
+        state x1, x2;
+        surface s = x2;
+        mode Below where s < 0 { d(x1) = 2.0; d(x2) = 1.0 - x1; }
+        mode Above where s > 0 { d(x1) = 0.0; d(x2) = -1.0; }
+    }
+}
+
+hybrid::model! {
+    /// Its sliding motion on `x₂ = 0`: `x₁' = 2r = 2/(2 − x₁)`.
+    model Filippov2dOnSurface {
+        state x1;
+        mode Sliding { d(x1) = 2.0 / (2.0 - x1); }
+    }
+}
+
+fn options() -> Options {
+    Options {
+        save_steps: false,
+        ..Options::default()
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let opts = options();
+
+    let m = Evaporator::default();
+    let r = Reference::new(&m);
+    let (t0, t1) = (r.t_slide, r.t_slide + 200.0);
+    let x0 = Evaporator::state(m.lth, r.p_slide);
+    let reduced = EvaporatorOnSurface::default();
+    let p0 = EvaporatorOnSurface::state(r.p_slide);
+    // Both follow the same motion: check before timing.
+    let full = simulate(&m, EvaporatorMode::Open, t0, x0, t1, &opts).unwrap();
+    assert!(matches!(full.last.motion, Motion::Filippov { .. }));
+    let red = simulate(
+        &reduced,
+        EvaporatorOnSurfaceMode::Sliding,
+        t0,
+        p0,
+        t1,
+        &opts,
+    )
+    .unwrap();
+    assert!((full.last.x[1] - red.last.x[0]).abs() < 1e-8);
+    eprintln!(
+        "evaporator: engine {} steps, {} field evaluations; reduced {} steps, {} evaluations",
+        full.stats.steps_accepted,
+        full.stats.field_evaluations,
+        red.stats.steps_accepted,
+        red.stats.field_evaluations
+    );
+    let mut g = c.benchmark_group("sliding-evaporator");
+    g.bench_function("engine", |b| {
+        b.iter(|| simulate(black_box(&m), EvaporatorMode::Open, t0, x0, t1, &opts))
+    });
+    g.bench_function("reduced ODE", |b| {
+        b.iter(|| {
+            simulate(
+                black_box(&reduced),
+                EvaporatorOnSurfaceMode::Sliding,
+                t0,
+                p0,
+                t1,
+                &opts,
+            )
+        })
+    });
+    g.finish();
+
+    let x0 = Filippov2d::state(0.0, 0.0);
+    let full = simulate(&Filippov2d, Filippov2dMode::Above, 1.0, x0, 1.7, &opts).unwrap();
+    let red = simulate(
+        &Filippov2dOnSurface,
+        Filippov2dOnSurfaceMode::Sliding,
+        1.0,
+        Filippov2dOnSurface::state(0.0),
+        1.7,
+        &opts,
+    )
+    .unwrap();
+    assert!((full.last.x[0] - red.last.x[0]).abs() < 1e-8);
+    eprintln!(
+        "2-D: engine {} steps, {} field evaluations; reduced {} steps, {} evaluations",
+        full.stats.steps_accepted,
+        full.stats.field_evaluations,
+        red.stats.steps_accepted,
+        red.stats.field_evaluations
+    );
+    let mut g = c.benchmark_group("sliding-2d");
+    g.bench_function("engine", |b| {
+        b.iter(|| {
+            simulate(
+                black_box(&Filippov2d),
+                Filippov2dMode::Above,
+                1.0,
+                x0,
+                1.7,
+                &opts,
+            )
+        })
+    });
+    let y0 = Filippov2dOnSurface::state(0.0);
+    g.bench_function("reduced ODE", |b| {
+        b.iter(|| {
+            simulate(
+                black_box(&Filippov2dOnSurface),
+                Filippov2dOnSurfaceMode::Sliding,
+                1.0,
+                y0,
+                1.7,
+                &opts,
+            )
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

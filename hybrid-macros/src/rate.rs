@@ -1,0 +1,158 @@
+//! Exact rates of switching functions: the derivative of a surface's expression along the
+//! flow, `dh/dt = ∂h/∂t + Σ ∂h/∂xᵢ fᵢ`, by symbolic differentiation of the expression.
+//!
+//! Supported: literals, states (`D xᵢ = fᵢ`), parameters (`D p = 0`), the time (`D t = 1`),
+//! parentheses, unary minus, `+ − * /`, and the methods `sin cos tan exp ln sqrt abs`,
+//! `powi(n)`, `powf(c)` (constant `c`) and `sin_cos().0 / .1`. Anything else (a call of a user
+//! function, a block, a `let`) makes the surface fall back to the engine's central difference.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+use syn::{BinOp, Expr, ExprBinary, ExprMethodCall, Ident, Lit, Member, UnOp};
+
+/// A derivative, with the common cases kept symbolic so the generated code stays small.
+pub enum Deriv {
+    Zero,
+    Expr(TokenStream),
+}
+
+/// What names mean inside a surface expression.
+pub struct Names<'a> {
+    pub states: &'a [&'a Ident],
+    pub params: &'a [&'a Ident],
+}
+
+fn tokens(d: Deriv) -> TokenStream {
+    match d {
+        Deriv::Zero => quote! { 0.0 },
+        Deriv::Expr(t) => t,
+    }
+}
+
+fn is_constant(e: &Expr, names: &Names) -> bool {
+    matches!(derivative(e, names), Some(Deriv::Zero))
+}
+
+/// `D e`, or `None` when `e` is outside the supported forms.
+pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
+    Some(match e {
+        Expr::Lit(l) => match &l.lit {
+            Lit::Int(_) | Lit::Float(_) => Deriv::Zero,
+            _ => return None,
+        },
+        Expr::Path(p) if p.qself.is_none() => {
+            let ident = p.path.get_ident()?;
+            if let Some(i) = names.states.iter().position(|s| *s == ident) {
+                Deriv::Expr(quote! { __f[#i] })
+            } else if names.params.contains(&ident) {
+                Deriv::Zero
+            } else if ident == "t" {
+                Deriv::Expr(quote! { 1.0 })
+            } else {
+                return None;
+            }
+        }
+        Expr::Paren(p) => derivative(&p.expr, names)?,
+        Expr::Group(g) => derivative(&g.expr, names)?,
+        Expr::Unary(u) => match u.op {
+            UnOp::Neg(_) => match derivative(&u.expr, names)? {
+                Deriv::Zero => Deriv::Zero,
+                Deriv::Expr(d) => Deriv::Expr(quote! { (-(#d)) }),
+            },
+            _ => return None,
+        },
+        Expr::Binary(b) => binary(b, names)?,
+        Expr::MethodCall(m) => method(m, None, names)?,
+        Expr::Field(f) => {
+            // `a.sin_cos().0` and `.1`.
+            let Expr::MethodCall(m) = &*f.base else {
+                return None;
+            };
+            let Member::Unnamed(index) = &f.member else {
+                return None;
+            };
+            if m.method != "sin_cos" || !m.args.is_empty() {
+                return None;
+            }
+            method(m, Some(index.index), names)?
+        }
+        _ => return None,
+    })
+}
+
+fn binary(b: &ExprBinary, names: &Names) -> Option<Deriv> {
+    let (l, r) = (&b.left, &b.right);
+    let (dl, dr) = (derivative(l, names)?, derivative(r, names)?);
+    Some(match b.op {
+        BinOp::Add(_) | BinOp::Sub(_) => {
+            let minus = matches!(b.op, BinOp::Sub(_));
+            match (dl, dr) {
+                (Deriv::Zero, Deriv::Zero) => Deriv::Zero,
+                (d, Deriv::Zero) => d,
+                (Deriv::Zero, Deriv::Expr(d)) if minus => Deriv::Expr(quote! { (-(#d)) }),
+                (Deriv::Zero, d) => d,
+                (Deriv::Expr(a), Deriv::Expr(c)) if minus => Deriv::Expr(quote! { (#a - #c) }),
+                (Deriv::Expr(a), Deriv::Expr(c)) => Deriv::Expr(quote! { (#a + #c) }),
+            }
+        }
+        BinOp::Mul(_) => match (dl, dr) {
+            (Deriv::Zero, Deriv::Zero) => Deriv::Zero,
+            (Deriv::Expr(a), Deriv::Zero) => Deriv::Expr(quote! { (#a * (#r)) }),
+            (Deriv::Zero, Deriv::Expr(c)) => Deriv::Expr(quote! { ((#l) * #c) }),
+            (Deriv::Expr(a), Deriv::Expr(c)) => Deriv::Expr(quote! { (#a * (#r) + (#l) * #c) }),
+        },
+        BinOp::Div(_) => match (dl, dr) {
+            (Deriv::Zero, Deriv::Zero) => Deriv::Zero,
+            (Deriv::Expr(a), Deriv::Zero) => Deriv::Expr(quote! { (#a / (#r)) }),
+            (dl, Deriv::Expr(c)) => {
+                let a = tokens(dl);
+                Deriv::Expr(quote! { ((#a * (#r) - (#l) * #c) / ((#r) * (#r))) })
+            }
+        },
+        _ => return None,
+    })
+}
+
+/// `D recv.method(args)`; `part` selects `.0`/`.1` of `sin_cos`.
+fn method(m: &ExprMethodCall, part: Option<u32>, names: &Names) -> Option<Deriv> {
+    let a = &m.receiver;
+    let da = match derivative(a, names)? {
+        Deriv::Zero => {
+            // A constant receiver: constant result if the arguments are constant too.
+            return m
+                .args
+                .iter()
+                .all(|x| is_constant(x, names))
+                .then_some(Deriv::Zero);
+        }
+        Deriv::Expr(d) => d,
+    };
+    let name = m.method.to_string();
+    let outer = match (name.as_str(), m.args.len(), part) {
+        ("sin", 0, None) => quote! { (#a).cos() },
+        ("cos", 0, None) => quote! { (-(#a).sin()) },
+        ("tan", 0, None) => quote! { (1.0 / ((#a).cos() * (#a).cos())) },
+        ("exp", 0, None) => quote! { (#a).exp() },
+        ("ln", 0, None) => quote! { (1.0 / (#a)) },
+        ("sqrt", 0, None) => quote! { (0.5 / (#a).sqrt()) },
+        ("abs", 0, None) => quote! { (#a).signum() },
+        ("sin_cos", 0, Some(0)) => quote! { (#a).sin_cos().1 },
+        ("sin_cos", 0, Some(1)) => quote! { (-(#a).sin_cos().0) },
+        ("powi", 1, None) => {
+            let n = &m.args[0];
+            if !is_constant(n, names) {
+                return None;
+            }
+            quote! { (((#n) as f64) * (#a).powi((#n) - 1)) }
+        }
+        ("powf", 1, None) => {
+            let c = &m.args[0];
+            if !is_constant(c, names) {
+                return None;
+            }
+            quote! { ((#c) * (#a).powf((#c) - 1.0)) }
+        }
+        _ => return None,
+    };
+    Some(Deriv::Expr(quote! { (#outer * #da) }))
+}
