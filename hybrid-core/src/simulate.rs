@@ -15,8 +15,8 @@ use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::root::narrow;
 use crate::sliding::{
-    at, curvature, direction_of, exit_values, filippov_point, flow, gradient, mode_field,
-    motion_velocity, probe_step, rate, rate_estimate, reset,
+    at, curvature, direction_of, exit_values, exits_at, filippov_point, flow, gradient, mode_field,
+    motion_eval, motion_velocity, probe_step, rate, rate_estimate, reset, FilippovPoint,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
 use crate::trajectory::{Event, EventKind, Motion, Sample, Stats, Termination, Trajectory};
@@ -295,8 +295,15 @@ where
             let model = self.model;
             let motion = self.motion;
             let stats = &mut self.stats;
+            // The Filippov point of the last evaluation: for methods that evaluate the field at
+            // the end of the step (Dormand–Prince's last stage, RK4's f₁) it is the end point's.
+            let mut last = None;
             let attempt = self.stepper.attempt(
-                &mut |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats),
+                &mut |tt, xx: &State<N>| {
+                    let (v, point) = motion_eval(model, motion, tt, xx, stats)?;
+                    last = point;
+                    Ok(v)
+                },
                 t,
                 &x,
                 &f,
@@ -318,7 +325,8 @@ where
             } else {
                 t + h_try
             };
-            self.advance(t1, h_try, attempt.x, attempt.f)?;
+            let end = attempt.f.map(|f| (f, last));
+            self.advance(t1, h_try, attempt.x, end)?;
         }
         let last = Sample {
             t: self.t,
@@ -368,8 +376,9 @@ where
 
     /// Recomputes the velocity, switching functions, rates and exit values at `(t, x)`.
     fn refresh(&mut self) -> Result<(), Error> {
-        self.f = motion_velocity(self.model, self.motion, self.t, &self.x, &mut self.stats)?;
-        let (t, x, f) = (self.t, self.x, self.f);
+        let (f, point) = motion_eval(self.model, self.motion, self.t, &self.x, &mut self.stats)?;
+        self.f = f;
+        let (t, x) = (self.t, self.x);
         for i in 0..S {
             self.hs[i] = self.surface(i, t, &x)?;
             self.rates[i] = if self.watch(i) == Watch::Ignore {
@@ -386,7 +395,14 @@ where
                 )?
             };
         }
-        self.exits = exit_values(self.model, self.motion, t, &x, &mut self.stats)?;
+        self.exits = exits_at(
+            self.model,
+            self.motion,
+            t,
+            &x,
+            point.as_ref(),
+            &mut self.stats,
+        )?;
         Ok(())
     }
 
@@ -487,11 +503,11 @@ where
         t1: f64,
         h: f64,
         x1: State<N>,
-        f1: Option<State<N>>,
+        end: Option<(State<N>, Option<FilippovPoint<N>>)>,
     ) -> Result<(), Error> {
-        let f1 = match f1 {
-            Some(f) => f,
-            None => motion_velocity(self.model, self.motion, t1, &x1, &mut self.stats)?,
+        let (f1, point) = match end {
+            Some(e) => e,
+            None => motion_eval(self.model, self.motion, t1, &x1, &mut self.stats)?,
         };
         let mut h1 = [0.0; S];
         let mut r1 = [0.0; S];
@@ -509,7 +525,14 @@ where
                 )?;
             }
         }
-        let e1 = exit_values(self.model, self.motion, t1, &x1, &mut self.stats)?;
+        let e1 = exits_at(
+            self.model,
+            self.motion,
+            t1,
+            &x1,
+            point.as_ref(),
+            &mut self.stats,
+        )?;
 
         // The earliest event in the step: (θ, watched function, direction of crossing).
         let mut earliest: Option<(f64, Watched, Direction)> = None;
@@ -581,13 +604,13 @@ where
                 }
                 self.t = t1;
                 self.x = x1;
-                if self.motion.is_sliding() {
-                    self.project()?;
+                if self.project(point)? {
                     self.refresh()?;
                 } else {
                     self.f = f1;
                     self.hs = h1;
                     self.rates = r1;
+                    self.exits = e1;
                     for (side, &hv) in self.sides.iter_mut().zip(&h1) {
                         if hv != 0.0 {
                             *side = if hv > 0.0 { 1 } else { -1 };
@@ -626,35 +649,53 @@ where
         Ok(())
     }
 
-    /// Projects a sliding state back onto its surface: for Filippov sliding Newton steps
-    /// along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`); for constrained sliding a Newton
+    /// Projects a sliding state back onto its surface and says whether the state moved: for
+    /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
+    /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
+    /// state then keeps its velocity, first-same-as-last); for constrained sliding a Newton
     /// step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed by the reset (`x ← R(t, x)`),
     /// which puts the state back on the constraint the reset enforces.
-    fn project(&mut self) -> Result<(), Error> {
+    ///
+    /// `point`, when given, is the Filippov point already evaluated at the current state. The
+    /// Newton step converges quadratically, so a second one is taken only if the first leaves
+    /// the correction above that threshold.
+    fn project(&mut self, point: Option<FilippovPoint<N>>) -> Result<bool, Error> {
         match self.motion {
-            Motion::Mode(_) => {}
+            Motion::Mode(_) => Ok(false),
             Motion::Filippov {
                 surface,
                 alpha,
                 beta,
                 ..
             } => {
+                let mut point = point;
+                let mut moved = false;
                 for _ in 0..2 {
                     let hv = self.surface(surface, self.t, &self.x.clone())?;
                     if hv == 0.0 {
                         break;
                     }
-                    let p = filippov_point(
-                        self.model,
-                        surface,
-                        alpha,
-                        beta,
-                        self.t,
-                        &self.x,
-                        &mut self.stats,
-                    )?;
-                    self.x -= (p.fa - p.fb) * (hv / (p.na - p.nb));
+                    let p = match point.take() {
+                        Some(p) => p,
+                        None => filippov_point(
+                            self.model,
+                            surface,
+                            alpha,
+                            beta,
+                            self.t,
+                            &self.x,
+                            &mut self.stats,
+                        )?,
+                    };
+                    let dx = (p.fa - p.fb) * (hv / (p.na - p.nb));
+                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
+                        break;
+                    }
+                    self.x -= dx;
+                    moved = true;
                 }
+                Ok(moved)
             }
             Motion::Constrained {
                 surface,
@@ -678,15 +719,15 @@ where
                     self.t,
                     &self.x,
                 )?;
+                Ok(true)
             }
         }
-        Ok(())
     }
 
     /// Ends the sliding motion because exit function `k` reached zero, from the state
     /// projected onto the sliding surface.
     fn end_sliding(&mut self, k: usize) -> Result<(), Error> {
-        self.project()?;
+        let _ = self.project(None)?;
         let before = self.motion;
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
@@ -790,7 +831,7 @@ where
                     beta,
                     alpha_side: -s as i8,
                 };
-                self.project()?;
+                let _ = self.project(None)?;
                 return self.log(i, EventKind::SlidingStart, before);
             }
             if beta_pushes_back {

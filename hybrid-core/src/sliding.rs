@@ -29,6 +29,7 @@ use crate::model::{Direction, Model, State, Transition};
 use crate::trajectory::{Motion, Stats};
 
 /// Fields and normal components at a point of a Filippov sliding motion.
+#[derive(Clone, Copy)]
 pub(crate) struct FilippovPoint<const N: usize> {
     pub fa: State<N>,
     pub fb: State<N>,
@@ -172,6 +173,47 @@ where
     Ok((plus - minus) / (2.0 * delta))
 }
 
+/// The velocity of any motion at `(t, x)`, with the Filippov point it was built from (for
+/// Filippov sliding), so that exit values and projection can reuse it.
+pub(crate) fn motion_eval<Md, const N: usize, const S: usize>(
+    model: &Md,
+    motion: Motion<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<(State<N>, Option<FilippovPoint<N>>), Error>
+where
+    Md: Model<N, S>,
+{
+    let (v, point) = match motion {
+        Motion::Mode(m) => return Ok((mode_field(model, m, t, x, stats)?, None)),
+        Motion::Filippov {
+            surface,
+            alpha,
+            beta,
+            ..
+        } => {
+            let p = filippov_point(model, surface, alpha, beta, t, x, stats)?;
+            (p.velocity(), Some(p))
+        }
+        Motion::Constrained {
+            surface,
+            mode,
+            direction,
+            ..
+        } => {
+            let f = mode_field(model, mode, t, x, stats)?;
+            let v = constrained_velocity(model, mode, surface, direction_of(direction), t, x, &f)?;
+            (v, None)
+        }
+    };
+    if v.iter().all(|c| c.is_finite()) {
+        Ok((v, point))
+    } else {
+        Err(Error::NonFiniteField(at(t, &motion, x)))
+    }
+}
+
 /// The velocity of any motion at `(t, x)`.
 pub(crate) fn motion_velocity<Md, const N: usize, const S: usize>(
     model: &Md,
@@ -183,28 +225,30 @@ pub(crate) fn motion_velocity<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let v = match motion {
-        Motion::Mode(m) => return mode_field(model, m, t, x, stats),
-        Motion::Filippov {
-            surface,
-            alpha,
-            beta,
-            ..
-        } => filippov_point(model, surface, alpha, beta, t, x, stats)?.velocity(),
-        Motion::Constrained {
-            surface,
-            mode,
-            direction,
-            ..
-        } => {
-            let f = mode_field(model, mode, t, x, stats)?;
-            constrained_velocity(model, mode, surface, direction_of(direction), t, x, &f)?
-        }
-    };
-    if v.iter().all(|c| c.is_finite()) {
-        Ok(v)
-    } else {
-        Err(Error::NonFiniteField(at(t, &motion, x)))
+    Ok(motion_eval(model, motion, t, x, stats)?.0)
+}
+
+/// The exit values `[−s fαn, s fβn]` of Filippov sliding from an evaluated point.
+pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovPoint<N>) -> [f64; 2] {
+    let s = f64::from(alpha_side);
+    [-s * p.na, s * p.nb]
+}
+
+/// Exit values of `motion` at `(t, x)`, from `point` when it was evaluated there.
+pub(crate) fn exits_at<Md, const N: usize, const S: usize>(
+    model: &Md,
+    motion: Motion<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+    point: Option<&FilippovPoint<N>>,
+    stats: &mut Stats,
+) -> Result<[f64; 2], Error>
+where
+    Md: Model<N, S>,
+{
+    match (motion, point) {
+        (Motion::Filippov { alpha_side, .. }, Some(p)) => Ok(filippov_exits(alpha_side, p)),
+        _ => exit_values(model, motion, t, x, stats),
     }
 }
 
@@ -240,8 +284,7 @@ where
             alpha_side,
         } => {
             let p = filippov_point(model, surface, alpha, beta, t, x, stats)?;
-            let s = f64::from(alpha_side);
-            Ok([-s * p.na, s * p.nb])
+            Ok(filippov_exits(alpha_side, &p))
         }
         Motion::Constrained {
             surface,
