@@ -290,14 +290,14 @@ fn cam_follower_rides_the_cam_without_chattering() {
     };
     let engine = tight();
     let euler = Options::naive_euler(1e-3);
-    let (short, long) = (0.099 * t_lift, 0.99 * t_lift);
+    let (short, long) = (0.05 * t_lift, 0.5 * t_lift);
     assert_eq!(switches(&engine, short), 1);
     assert_eq!(switches(&engine, long), 1);
-    // Fixed-step Euler re-collides at every step on the cam.
+    // Fixed-step Euler re-collides with the cam at about every step while the contact force is
+    // large (it stops short of lift-off, where the force is small).
     let (n1, n2) = (switches(&euler, short), switches(&euler, long));
-    // Measured: 10 → 76 (the re-collisions stop a few steps before lift-off, where the
-    // contact force is small).
-    assert!(n1 >= 5 && n2 >= 5 * n1, "Euler {n1} → {n2}");
+    eprintln!("Euler re-collisions: {n1} → {n2}");
+    assert!(n1 >= 4 && n2 >= 8 * n1, "Euler {n1} → {n2}");
     // And while riding, the engine's rod stays on the cam to the tolerance.
     let opts = Options {
         output_times: (1..50).map(|k| t_lift * f64::from(k) / 50.0).collect(),

@@ -1072,11 +1072,17 @@ where
                 _ => 1,
             };
             if self.opt.sliding == SlidingMethod::Off {
-                // The naive simulation decides at the end of the next step.
-                self.sides[i] = if hv == 0.0 {
-                    pre_crossing_side
-                } else {
+                // The naive simulation decides at the end of the next step; exactly on the
+                // surface, the state is before the crossing the field is heading for.
+                self.sides[i] = if hv != 0.0 {
                     hv.signum() as i8
+                } else {
+                    match self.contact(m, i)? {
+                        // Already past the surface in `d` (the crossing just handled), or not.
+                        Some((d, _)) if self.sides[i] == d.sign() as i8 => self.sides[i],
+                        Some((d, _)) => -d.sign() as i8,
+                        None => pre_crossing_side,
+                    }
                 };
                 i += 1;
                 continue;
