@@ -154,6 +154,8 @@ where
     /// row have shrunk.
     zeno: [(f64, f64, u32); S],
     termination: Termination<Md::Mode, N>,
+    /// The last dense-output point of the current step, `(θ, x)`.
+    dense_cache: Option<(f64, State<N>)>,
 }
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
@@ -192,11 +194,27 @@ where
             events_at_instant: 0,
             zeno: [(f64::NAN, f64::NAN, 0); S],
             termination: Termination::Completed,
+            dense_cache: None,
         }
     }
 
     fn here(&self) -> crate::error::At {
         at(self.t, &self.motion, &self.x)
+    }
+
+    /// Switching function `i` at the current point.
+    fn surface_here(&mut self, i: usize) -> Result<f64, Error> {
+        let (t, x) = (self.t, &self.x);
+        self.stats.surface_evaluations += 1;
+        let h = self.model.surface(i, t, x);
+        if h.is_finite() {
+            Ok(h)
+        } else {
+            Err(Error::NonFiniteSurface {
+                surface: i,
+                at: at(t, &self.motion, x),
+            })
+        }
     }
 
     fn surface(&mut self, i: usize, t: f64, x: &State<N>) -> Result<f64, Error> {
@@ -298,6 +316,7 @@ where
             // The Filippov point of the last evaluation: for methods that evaluate the field at
             // the end of the step (Dormand–Prince's last stage, RK4's f₁) it is the end point's.
             let mut last = None;
+            self.dense_cache = None;
             let attempt = self.stepper.attempt(
                 &mut |tt, xx: &State<N>| {
                     let (v, point) = motion_eval(model, motion, tt, xx, stats)?;
@@ -408,7 +427,16 @@ where
 
     /// Value of a watched function on the dense output at `θ` of a step from `t` of size `h`.
     fn watched_at(&mut self, w: Watched, t: f64, h: f64, theta: f64) -> Result<f64, Error> {
-        let x = self.stepper.interpolate(theta);
+        // Several watched functions are often evaluated at the same θ of a step: interpolate
+        // once.
+        let x = match self.dense_cache {
+            Some((th, x)) if th == theta => x,
+            _ => {
+                let x = self.stepper.interpolate(theta);
+                self.dense_cache = Some((theta, x));
+                x
+            }
+        };
         let tt = t + theta * h;
         match w {
             Watched::Surface(i) => self.surface(i, tt, &x),
@@ -536,8 +564,20 @@ where
 
         // The earliest event in the step: (θ, watched function, direction of crossing).
         let mut earliest: Option<(f64, Watched, Direction)> = None;
-        let candidates = (0..S)
+        // The plain sign change with the earliest secant estimate goes first, so that the
+        // others are mostly dismissed by one evaluation at its crossing (below).
+        let first = (0..S)
+            .filter(|&i| {
+                let side = f64::from(self.sides[i]);
+                self.watch(i) != Watch::Ignore && self.hs[i] * side > 0.0 && h1[i] * side <= 0.0
+            })
+            .map(|i| (self.hs[i] / (self.hs[i] - h1[i]), i))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, i)| i);
+        let candidates = first
             .map(Watched::Surface)
+            .into_iter()
+            .chain((0..S).filter(|&i| Some(i) != first).map(Watched::Surface))
             .chain((0..2).map(Watched::Exit));
         for w in candidates {
             let (g0, g1, side, excursion, dir) = match w {
@@ -580,12 +620,31 @@ where
                     (self.exits[k], e1[k], 1.0, false, Direction::Falling)
                 }
             };
-            let theta = if self.opt.locate_events {
-                self.locate(w, h, 0.0, g0, g1, side, excursion)?
-            } else if g1 * side <= 0.0 {
-                Some(1.0)
-            } else {
-                None
+            let plain = g0 * side > 0.0 && g1 * side <= 0.0;
+            let theta = match (self.opt.locate_events, plain, earliest) {
+                (false, ..) => (g1 * side <= 0.0).then_some(1.0),
+                (true, true, Some((best, _, _))) => {
+                    // Only a crossing before the earliest one found so far matters: the sign
+                    // at that point decides whether there is one.
+                    let g = self.watched_at(w, self.t, h, best)?;
+                    if g * side > 0.0 {
+                        None
+                    } else {
+                        let tol = self.time_tol(self.t + h) / h;
+                        let (t0, finder) = (self.t, self.opt.root_finder);
+                        let bracket = narrow(
+                            |theta| self.watched_at(w, t0, h, theta),
+                            0.0,
+                            g0,
+                            best,
+                            g,
+                            tol,
+                            finder,
+                        )?;
+                        Some(bracket.right)
+                    }
+                }
+                (true, ..) => self.locate(w, h, 0.0, g0, g1, side, excursion)?,
             };
             if let Some(theta) = theta {
                 if earliest.is_none_or(|(best, _, _)| theta < best) {
@@ -671,7 +730,7 @@ where
                 let mut point = point;
                 let mut moved = false;
                 for _ in 0..2 {
-                    let hv = self.surface(surface, self.t, &self.x.clone())?;
+                    let hv = self.surface_here(surface)?;
                     if hv == 0.0 {
                         break;
                     }
@@ -703,7 +762,7 @@ where
                 direction,
                 ..
             } => {
-                let hv = self.surface(surface, self.t, &self.x.clone())?;
+                let hv = self.surface_here(surface)?;
                 if hv != 0.0 {
                     let g = gradient(self.model, surface, self.t, &self.x, &mut self.stats);
                     let g2 = g.norm_squared();
@@ -1041,17 +1100,25 @@ where
     fn settle(&mut self) -> Result<(), Error> {
         let mut i = 0;
         let mut guard = 0;
+        // The velocity at the current point, evaluated once per pass over the surfaces.
+        let mut velocity: Option<State<N>> = None;
         while i < S && self.termination == Termination::Completed {
-            let hv = self.surface(i, self.t, &self.x.clone())?;
+            let hv = self.surface_here(i)?;
             if self.sliding_surface() == Some(i) {
                 i += 1;
                 continue;
             }
             let m = self.motion.base_mode();
-            let f = if self.motion.is_sliding() {
-                motion_velocity(self.model, self.motion, self.t, &self.x, &mut self.stats)?
-            } else {
-                mode_field(self.model, m, self.t, &self.x, &mut self.stats)?
+            let f = match velocity {
+                Some(f) => f,
+                None => {
+                    let f = if self.motion.is_sliding() {
+                        motion_velocity(self.model, self.motion, self.t, &self.x, &mut self.stats)?
+                    } else {
+                        mode_field(self.model, m, self.t, &self.x, &mut self.stats)?
+                    };
+                    *velocity.insert(f)
+                }
             };
             let r = rate(self.model, m, i, self.t, &self.x, &f, &mut self.stats)?;
             let on = hv.abs() <= self.opt.surface_tol + 4.0 * r.abs() * self.time_tol(self.t);
@@ -1114,6 +1181,7 @@ where
             }
             // Anything changed: examine every surface again from the start.
             i = if (self.motion, self.x, self.events.len()) != before {
+                velocity = None;
                 0
             } else {
                 i + 1

@@ -1,0 +1,108 @@
+//! Scaling of the cost:
+//!
+//! * with the horizon: the evaporator sliding for 10× longer (`t_end` 60 vs 600; sliding from
+//!   t ≈ 14.6 on, into its rest point on the surface);
+//! * with the number of switching surfaces: `K` independent sawtooth relays (`xᵢ' = cᵢ`, a
+//!   guard `xᵢ = 1` rising resets `xᵢ` to −1) for `K = 1 … 64`, `N = S = K`, over `t ∈ [0, 2]`;
+//!   the cost per accepted step should grow linearly in `K`, no worse. (Each relay crosses its
+//!   surface transversally; the engine slides on one surface at a time, see BENCHMARKS.md.)
+//!
+//! `cargo bench --bench scaling`.
+
+#[path = "../examples/models/mod.rs"]
+mod models;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use hybrid::{simulate, Direction, Model, Options, State, Transition, Watch};
+use models::evaporator::{Evaporator, EvaporatorMode};
+use std::hint::black_box;
+
+/// `K` sawtooth relays with rates `cᵢ = 1 + i/K`.
+struct Sawtooth<const K: usize>;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Running;
+
+impl<const K: usize> Model<K, K> for Sawtooth<K> {
+    type Mode = Running;
+    fn field(&self, _m: Running, _t: f64, _x: &State<K>) -> State<K> {
+        State::<K>::from_fn(|i, _| 1.0 + i as f64 / K as f64)
+    }
+    fn surface(&self, i: usize, _t: f64, x: &State<K>) -> f64 {
+        x[i] - 1.0
+    }
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<K>, f: &State<K>) -> f64 {
+        f[i]
+    }
+    fn watch(&self, _m: Running, _i: usize) -> Watch {
+        Watch::Rising
+    }
+    fn transition(
+        &self,
+        _m: Running,
+        i: usize,
+        _d: Direction,
+        _t: f64,
+        x: &State<K>,
+    ) -> Transition<Running, K> {
+        let mut next = *x;
+        next[i] = -1.0;
+        Transition::Jump {
+            mode: Running,
+            state: next,
+        }
+    }
+}
+
+fn options() -> Options {
+    Options {
+        save_steps: false,
+        ..Options::default()
+    }
+}
+
+fn sawtooth<const K: usize>(
+    c: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+) {
+    let opts = options();
+    let x0 = State::<K>::from_fn(|i, _| -1.0 + i as f64 / K as f64);
+    let traj = simulate(&Sawtooth::<K>, Running, 0.0, x0, 2.0, &opts).unwrap();
+    println!(
+        "K = {K}: {} steps, {} events",
+        traj.stats.steps_accepted, traj.stats.events
+    );
+    c.bench_with_input(BenchmarkId::new("sawtooth", K), &K, |b, _| {
+        b.iter(|| simulate(black_box(&Sawtooth::<K>), Running, 0.0, x0, 2.0, &opts))
+    });
+}
+
+fn bench(c: &mut Criterion) {
+    let opts = options();
+    let m = Evaporator::default();
+    let x0 = Evaporator::state(0.0, 0.0);
+    let mut g = c.benchmark_group("horizon-evaporator");
+    for t_end in [60.0, 600.0] {
+        let traj = simulate(&m, EvaporatorMode::Closed, 0.0, x0, t_end, &opts).unwrap();
+        println!(
+            "t_end = {t_end}: {} steps, {} field evaluations, {} events",
+            traj.stats.steps_accepted, traj.stats.field_evaluations, traj.stats.events
+        );
+        g.bench_with_input(BenchmarkId::new("engine", t_end), &t_end, |b, &t_end| {
+            b.iter(|| simulate(black_box(&m), EvaporatorMode::Closed, 0.0, x0, t_end, &opts))
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("surfaces");
+    sawtooth::<1>(&mut g);
+    sawtooth::<2>(&mut g);
+    sawtooth::<4>(&mut g);
+    sawtooth::<8>(&mut g);
+    sawtooth::<16>(&mut g);
+    sawtooth::<32>(&mut g);
+    sawtooth::<64>(&mut g);
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
