@@ -121,13 +121,7 @@ impl ::hybrid::Model<2usize, 1usize> for BouncingBall {
         let velocity: f64 = __x[1usize];
         match __surface {
             0usize => __f[0usize],
-            _ => {
-                ::hybrid::rate_by_difference::<
-                    Self,
-                    2usize,
-                    1usize,
-                >(self, __surface, t, __x, __f)
-            }
+            _ => f64::NAN,
         }
     }
     #[inline]

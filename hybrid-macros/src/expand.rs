@@ -454,6 +454,15 @@ pub fn expand(checked: &Checked) -> TokenStream {
             Some(quote! { #i => #d, })
         })
         .collect();
+    // Surfaces the macro cannot differentiate use the central difference; when it can
+    // differentiate them all, the engine asks for nothing else (`surface < S`).
+    let fallback = if rate_arms.len() == def.surfaces.len() {
+        quote! { _ => f64::NAN, }
+    } else {
+        quote! {
+            _ => ::hybrid::rate_by_difference::<Self, #n, #s_count>(self, __surface, t, __x, __f),
+        }
+    };
     let surface_rate = if rate_arms.is_empty() {
         quote! {}
     } else {
@@ -472,7 +481,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
                 #bind
                 match __surface {
                     #(#rate_arms)*
-                    _ => ::hybrid::rate_by_difference::<Self, #n, #s_count>(self, __surface, t, __x, __f),
+                    #fallback
                 }
             }
         }
