@@ -10,39 +10,13 @@
 //! modes, 0.0833 and 0.25) both fields push into the surface once `p` is large enough, and the
 //! exact solution slides along `L = Lth`.
 //!
-//! Run with `cargo run --release --example evaporator`.
+//! The model is `examples/models/evaporator.rs`. Run with
+//! `cargo run --release --example evaporator`.
+
+mod models;
 
 use hybrid::{simulate, Options, Trajectory};
-
-hybrid::model! {
-    /// The evaporator vessel with an overflow pipe (seed Fig. 1), parameters of Fig. 10.
-    pub model Evaporator {
-        /// Bernoulli resistance of the outflow `Rb`.
-        param rb: f64 = 1.0;
-        /// Resistance of the overflow pipe `Rpipe`.
-        param rpipe: f64 = 0.5;
-        /// Inertia of the fluid in the pipe `I`.
-        param inertia: f64 = 0.5;
-        /// Capacitance of the tank `C`.
-        param c: f64 = 15.0;
-        /// Inflow `fin`.
-        param fin: f64 = 0.25;
-        /// Overflow level `Lth`.
-        param lth: f64 = 0.15;
-        state level, momentum;
-        surface overflow = level - lth;
-        /// Overflow inactive.
-        mode Closed where overflow < 0 {
-            d(level) = -level / (rb * c) + fin / c;
-            d(momentum) = -rpipe / inertia * momentum;
-        }
-        /// Overflow active.
-        mode Open where overflow > 0 {
-            d(level) = -level / (rb * c) + fin / c - momentum / (inertia * c);
-            d(momentum) = -rpipe / inertia * momentum + level;
-        }
-    }
-}
+use models::evaporator::{Evaporator, EvaporatorMode};
 
 fn report(name: &str, traj: &Trajectory<EvaporatorMode, 2>, max_events: usize) {
     println!("== {name}");

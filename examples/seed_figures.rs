@@ -307,6 +307,14 @@ fn render(dir: &Path, fig: &Figure) -> Res<()> {
     Ok(())
 }
 
+/// The forward-Euler and engine curves of `runs = [euler, engine]`.
+fn euler_vs_engine(runs: &[Run], points: impl Fn(&Run) -> Vec<(f64, f64)>) -> Vec<Curve> {
+    vec![
+        curve("forward Euler", EULER, points(&runs[0])),
+        curve("engine", ENGINE, points(&runs[1])),
+    ]
+}
+
 fn component(run: &Run, i: usize, t_range: (f64, f64)) -> Vec<(f64, f64)> {
     run.points
         .iter()
@@ -805,53 +813,25 @@ fn ball(dir: &Path) -> Res<()> {
                     "e = 0.8: height (cf. seed Fig. 3); the engine rests past the Zeno time",
                     "t",
                     "x",
-                    vec![
-                        curve("forward Euler", EULER, component(&inelastic[0], 0, all)),
-                        curve("engine", ENGINE, component(&inelastic[1], 0, all)),
-                    ],
+                    euler_vs_engine(inelastic, |r| component(r, 0, all)),
                 ),
                 panel(
                     "e = 0.8: phase portrait (cf. seed Fig. 4)",
                     "x",
                     "v",
-                    vec![
-                        curve(
-                            "forward Euler",
-                            EULER,
-                            phase(&inelastic[0], all, |_, x| (x[0], x[1])),
-                        ),
-                        curve(
-                            "engine",
-                            ENGINE,
-                            phase(&inelastic[1], all, |_, x| (x[0], x[1])),
-                        ),
-                    ],
+                    euler_vs_engine(inelastic, |r| phase(r, all, |_, x| (x[0], x[1]))),
                 ),
                 panel(
                     "e = 1: height; Euler gains energy at every bounce",
                     "t",
                     "x",
-                    vec![
-                        curve("forward Euler", EULER, component(&elastic[0], 0, all)),
-                        curve("engine", ENGINE, component(&elastic[1], 0, all)),
-                    ],
+                    euler_vs_engine(elastic, |r| component(r, 0, all)),
                 ),
                 panel(
                     "e = 1: phase portrait",
                     "x",
                     "v",
-                    vec![
-                        curve(
-                            "forward Euler",
-                            EULER,
-                            phase(&elastic[0], all, |_, x| (x[0], x[1])),
-                        ),
-                        curve(
-                            "engine",
-                            ENGINE,
-                            phase(&elastic[1], all, |_, x| (x[0], x[1])),
-                        ),
-                    ],
+                    euler_vs_engine(elastic, |r| phase(r, all, |_, x| (x[0], x[1]))),
                 ),
             ],
         },

@@ -74,7 +74,11 @@ pub use hybrid_core::*;
 /// `PartialEq`, `Eq`, `Hash`), the index constants, `STATE_NAMES`, `SURFACE_NAMES`, `MODES`,
 /// `Name::state(..)`, `Name::mode_at(t, x)` for region models, and
 /// `impl hybrid::Model<N, S> for Name` as straight-line code: a `match` on the mode, the user's
-/// expressions inline, no allocation, no `dyn`.
+/// expressions inline, no allocation, no `dyn`. `surface_rate` is generated exactly by
+/// differentiating each surface's expression along the flow (`+ − * /`, `sin`, `cos`, `tan`,
+/// `exp`, `ln`, `sqrt`, `abs`, `powi`, `powf`, `sin_cos`, states, parameters and `t`); a surface
+/// it cannot differentiate (a call of a function of your own) falls back to
+/// [`rate_by_difference`].
 pub use hybrid_macros::model;
 
 /// The README's examples, compiled and run as doc tests.

@@ -68,6 +68,30 @@ where
     }
 }
 
+/// `h_i(t, x)`, counted and checked for finiteness (the error names `motion`).
+fn checked_surface<Md, const N: usize, const S: usize>(
+    model: &Md,
+    motion: &Motion<Md::Mode>,
+    stats: &mut Stats,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    stats.surface_evaluations += 1;
+    let h = model.surface(i, t, x);
+    if h.is_finite() {
+        Ok(h)
+    } else {
+        Err(Error::NonFiniteSurface {
+            surface: i,
+            at: at(t, motion, x),
+        })
+    }
+}
+
 /// PI step-size controller (Hairer & Wanner, `dopri5`): `h_new = h · fac`,
 /// `fac = 0.9 err^{−α} err_prev^{β}`, `α = 1/q − 0.75 β`, `β = 0.04`, `q` the order used for
 /// control, `fac` limited to `[0.2, 10]` and to `≤ 1` right after a rejection.
@@ -204,30 +228,19 @@ where
 
     /// Switching function `i` at the current point.
     fn surface_here(&mut self, i: usize) -> Result<f64, Error> {
-        let (t, x) = (self.t, &self.x);
-        self.stats.surface_evaluations += 1;
-        let h = self.model.surface(i, t, x);
-        if h.is_finite() {
-            Ok(h)
-        } else {
-            Err(Error::NonFiniteSurface {
-                surface: i,
-                at: at(t, &self.motion, x),
-            })
-        }
+        checked_surface(
+            self.model,
+            &self.motion,
+            &mut self.stats,
+            i,
+            self.t,
+            &self.x,
+        )
     }
 
+    /// Switching function `i` at `(t, x)`, counted and checked.
     fn surface(&mut self, i: usize, t: f64, x: &State<N>) -> Result<f64, Error> {
-        self.stats.surface_evaluations += 1;
-        let h = self.model.surface(i, t, x);
-        if h.is_finite() {
-            Ok(h)
-        } else {
-            Err(Error::NonFiniteSurface {
-                surface: i,
-                at: at(t, &self.motion, x),
-            })
-        }
+        checked_surface(self.model, &self.motion, &mut self.stats, i, t, x)
     }
 
     /// The surface a sliding motion slides along.
