@@ -3,9 +3,9 @@
 //! a statically dispatched implementation of `hybrid::Model`. See the `hybrid` crate docs for
 //! the language; use it through `hybrid::model!`.
 //!
-//! The pipeline is parse ([`parse`]) → check (`check`) → expand (`expand`), each in its own
-//! module; [`expand_model`] runs it on a `proc_macro2::TokenStream` so it is testable outside
-//! the compiler.
+//! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`, with `rate` for the
+//! exact rates of the surfaces), each in its own module; `expand_model` runs it on a
+//! `proc_macro2::TokenStream`, so it is testable outside the compiler.
 
 mod ast;
 mod check;
