@@ -283,3 +283,56 @@ fn inelastic_impact_rides_the_floor_and_leaves_where_gravity_loses() {
         exact
     );
 }
+
+#[test]
+fn seed_algorithm_follows_a_constrained_motion_after_an_impact() {
+    // The rod on the oscillating floor with the seed's Algorithm 1 at ΔT = 1e-4: flow-then-reset
+    // steps along the floor, first order, leaving within a few steps of the exact time.
+    let m = RodOnFloor {
+        g: 9.81,
+        a: 0.1,
+        omega: 20.0,
+    };
+    let step = 1e-4;
+    let opts = Options {
+        method: hybrid::Method::Euler { step },
+        sliding: SlidingMethod::SeedBisection { step, halvings: 20 },
+        ..Options::default()
+    };
+    let traj = simulate(&m, Free, 0.0, vector![0.25, 0.0], 0.4, &opts).unwrap();
+    let ratio = m.g / (m.a * m.omega * m.omega);
+    let t_leave = (2.0 * std::f64::consts::PI + ratio.asin()) / m.omega;
+    let leave = traj
+        .events_of(EventKind::SlidingEnd)
+        .next()
+        .expect("the rod leaves the floor");
+    assert!(
+        (leave.t - t_leave).abs() < 5.0 * step,
+        "{} vs {t_leave}",
+        leave.t
+    );
+    // While riding, the rod is on the floor (the reset restores the velocity; Euler drifts the
+    // position by O(ΔT) at most).
+    let (yf, vf, _) = m.floor(leave.t);
+    assert!((leave.x[1] - vf).abs() < 1e-2 && (leave.x[0] - yf).abs() < 1e-3);
+}
+
+#[test]
+fn an_empty_time_span_returns_the_initial_point() {
+    let traj = simulate(
+        &Filippov2d,
+        Side::Pos,
+        2.0,
+        vector![0.0, 1.0],
+        2.0,
+        &Options {
+            output_times: vec![2.0],
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(traj.last.t, 2.0);
+    assert_eq!(traj.last.x, vector![0.0, 1.0]);
+    assert_eq!(traj.outputs.len(), 1);
+    assert_eq!(traj.stats.steps_accepted, 0);
+}
