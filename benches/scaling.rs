@@ -1,7 +1,8 @@
 //! Scaling of the cost:
 //!
 //! * with the horizon: the evaporator sliding for 10× longer (`t_end` 60 vs 600; sliding from
-//!   t ≈ 14.6 on, into its rest point on the surface);
+//!   t ≈ 14.6 on, into its rest point on the surface), and the 1-D attracting surface
+//!   (`x' = ∓1` towards `x = 0`, reached at t = 1) held for 10, 100 and 1000 time units;
 //! * with the number of switching surfaces: `K` independent sawtooth relays (`xᵢ' = cᵢ`, a
 //!   guard `xᵢ = 1` rising resets `xᵢ` to −1) for `K = 1 … 64`, `N = S = K`, over `t ∈ [0, 2]`;
 //!   the cost per accepted step should grow linearly in `K`, no worse. (Each relay crosses its
@@ -54,6 +55,16 @@ impl<const K: usize> Model<K, K> for Sawtooth<K> {
     }
 }
 
+hybrid::model! {
+    /// `x' = +1` below `x = 0`, `−1` above: the state reaches the surface and stays.
+    model Attracting {
+        state x;
+        surface s = x;
+        mode Below where s < 0 { d(x) = 1.0; }
+        mode Above where s > 0 { d(x) = -1.0; }
+    }
+}
+
 fn options() -> Options {
     Options {
         save_steps: false,
@@ -89,6 +100,29 @@ fn bench(c: &mut Criterion) {
         );
         g.bench_with_input(BenchmarkId::new("engine", t_end), &t_end, |b, &t_end| {
             b.iter(|| simulate(black_box(&m), EvaporatorMode::Closed, 0.0, x0, t_end, &opts))
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("horizon-attracting");
+    let a0 = Attracting::state(-1.0);
+    for t_end in [10.0, 100.0, 1000.0] {
+        let traj = simulate(&Attracting, AttractingMode::Below, 0.0, a0, t_end, &opts).unwrap();
+        println!(
+            "attracting, t_end = {t_end}: {} steps, {} field evaluations, {} events",
+            traj.stats.steps_accepted, traj.stats.field_evaluations, traj.stats.events
+        );
+        g.bench_with_input(BenchmarkId::new("engine", t_end), &t_end, |b, &t_end| {
+            b.iter(|| {
+                simulate(
+                    black_box(&Attracting),
+                    AttractingMode::Below,
+                    0.0,
+                    a0,
+                    t_end,
+                    &opts,
+                )
+            })
         });
     }
     g.finish();
