@@ -61,10 +61,11 @@ fn rk4(step: f64) -> Options {
 }
 
 fn seed(step: f64) -> Options {
-    fixed(
-        Method::Euler { step },
-        SlidingMethod::SeedBisection { step, halvings: 30 },
-    )
+    Options {
+        save_steps: false,
+        max_steps: usize::MAX,
+        ..Options::seed_algorithm(step, 30)
+    }
 }
 
 /// The largest step `0.025/2ᵏ` whose error is at most `target`.

@@ -10,7 +10,7 @@
 
 mod models;
 
-use hybrid::{simulate, Options, SlidingMethod, State, Stats, Trajectory};
+use hybrid::{simulate, Options, State, Stats, Trajectory};
 use models::ball::{Ball, BallMode};
 use models::cam::{CamFollower, CamFollowerMode, Reference as CamReference};
 use models::evaporator::{Evaporator, EvaporatorMode, Reference};
@@ -361,11 +361,7 @@ fn evaporator(dir: &Path) -> Res<()> {
             EvaporatorMode::Closed,
             x0,
             t_end,
-            &Options {
-                method: hybrid::Method::Euler { step },
-                sliding: SlidingMethod::SeedBisection { step, halvings: 20 },
-                ..Options::default()
-            },
+            &Options::seed_algorithm(step, 20),
             exact,
         )?,
         run(
@@ -648,11 +644,7 @@ fn cam(dir: &Path, c: f64) -> Res<()> {
             CamFollowerMode::Free,
             x0,
             t_end,
-            &Options {
-                method: hybrid::Method::Euler { step },
-                sliding: SlidingMethod::SeedBisection { step, halvings: 20 },
-                ..Options::default()
-            },
+            &Options::seed_algorithm(step, 20),
             exact,
         )?,
         run(

@@ -294,11 +294,7 @@ fn seed_algorithm_follows_a_constrained_motion_after_an_impact() {
         omega: 20.0,
     };
     let step = 1e-4;
-    let opts = Options {
-        method: hybrid::Method::Euler { step },
-        sliding: SlidingMethod::SeedBisection { step, halvings: 20 },
-        ..Options::default()
-    };
+    let opts = Options::seed_algorithm(step, 20);
     let traj = simulate(&m, Free, 0.0, vector![0.25, 0.0], 0.4, &opts).unwrap();
     let ratio = m.g / (m.a * m.omega * m.omega);
     let t_leave = (2.0 * std::f64::consts::PI + ratio.asin()) / m.omega;

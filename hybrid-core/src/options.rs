@@ -150,6 +150,17 @@ impl Options {
         }
     }
 
+    /// Options for the seed paper's Algorithm 1: forward Euler with steps of at most `step`,
+    /// events located by the root finder, and sliding followed by `halvings` bisections of the
+    /// segment between the two one-step predictions ([`SlidingMethod::SeedBisection`]).
+    pub fn seed_algorithm(step: f64, halvings: u32) -> Options {
+        Options {
+            method: Method::Euler { step },
+            sliding: SlidingMethod::SeedBisection { step, halvings },
+            ..Options::default()
+        }
+    }
+
     /// Checks every option; called at the start of each run.
     pub fn validate(&self, t0: f64, t_end: f64) -> Result<(), Error> {
         match self.method {
