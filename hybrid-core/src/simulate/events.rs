@@ -1,0 +1,436 @@
+//! Event detection and location over an accepted step, the step's acceptance, projection
+//! onto a sliding surface, and the end of a sliding motion.
+
+use super::{Engine, Watched};
+use crate::error::Error;
+use crate::model::{Direction, Model, State, Watch};
+use crate::root::narrow;
+use crate::sliding::{
+    direction_of, exit_values, exits_at, filippov_point, gradient, motion_eval, rate, reset,
+    FilippovPoint,
+};
+use crate::stepper::{scaled_norm, Stepper};
+use crate::trajectory::{EventKind, Motion};
+
+impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    /// Value of a watched function on the dense output at `θ` of a step from `t` of size `h`.
+    pub(super) fn watched_at(
+        &mut self,
+        w: Watched,
+        t: f64,
+        h: f64,
+        theta: f64,
+    ) -> Result<f64, Error> {
+        // Several watched functions are often evaluated at the same θ of a step: interpolate
+        // once.
+        let x = match self.dense_cache {
+            Some((th, x)) if th == theta => x,
+            _ => {
+                let x = self.stepper.interpolate(theta);
+                self.dense_cache = Some((theta, x));
+                x
+            }
+        };
+        let tt = t + theta * h;
+        match w {
+            Watched::Surface(i) => self.surface(i, tt, &x),
+            Watched::Exit(k) => {
+                Ok(exit_values(self.model, self.motion, tt, &x, &mut self.stats)?[k])
+            }
+        }
+    }
+
+    /// Looks for the earliest sign change of `w` in the step `[t, t+h]`, given its values `g0`,
+    /// `g1` at the ends, the sign `side` it should have before a crossing, and whether the rates
+    /// at the ends suggest an excursion to the surface and back. Returns `θ` of the first point
+    /// past the crossing.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn locate(
+        &mut self,
+        w: Watched,
+        h: f64,
+        theta0: f64,
+        g0: f64,
+        g1: f64,
+        side: f64,
+        excursion: bool,
+    ) -> Result<Option<f64>, Error> {
+        let t = self.t;
+        let crossed = g1 * side <= 0.0;
+        if !crossed && !excursion {
+            return Ok(None);
+        }
+        let (mut a, mut ga, mut b, mut gb) = (theta0, g0, 1.0, g1);
+        if g0 * side <= 0.0 || !crossed {
+            // The step starts on the surface (on the wrong side by rounding) or its ends agree:
+            // find the first point on `side` — at the start, or by halving towards the start
+            // from the first sample — then the first sample past it.
+            let k = self.opt.double_crossing_samples;
+            let first = theta0 + (1.0 - theta0) / k as f64;
+            let mut start = (g0 * side > 0.0).then_some((theta0, g0));
+            let mut theta = first;
+            while start.is_none() && (theta - theta0) * h > self.time_tol(t) {
+                let g = self.watched_at(w, t, h, theta)?;
+                if g * side > 0.0 {
+                    start = Some((theta, g));
+                }
+                theta = theta0 + 0.5 * (theta - theta0);
+            }
+            let Some((mut pa, mut pg)) = start else {
+                // The excursion to `side` is shorter than the event tolerance, but the end is
+                // past the surface: the crossing happens at the start.
+                return Ok(crossed.then_some(theta0));
+            };
+            let mut found = None;
+            for j in 1..=k {
+                let theta = j as f64 / k as f64;
+                if theta <= pa {
+                    continue;
+                }
+                let g = if j == k {
+                    g1
+                } else {
+                    self.watched_at(w, t, h, theta)?
+                };
+                if g * side > 0.0 {
+                    (pa, pg) = (theta, g);
+                } else {
+                    found = Some((pa, pg, theta, g));
+                    break;
+                }
+            }
+            match found {
+                Some(br) => (a, ga, b, gb) = br,
+                None => return Ok(None),
+            }
+        }
+        let tol = self.time_tol(t + h) / h;
+        let root_finder = self.opt.root_finder;
+        let bracket = narrow(
+            |theta| self.watched_at(w, t, h, theta),
+            a,
+            ga,
+            b,
+            gb,
+            tol,
+            root_finder,
+        )?;
+        Ok(Some(bracket.right))
+    }
+
+    /// Whether a crossing of `w` at `θ` comes before `best`: earlier by more than the event
+    /// tolerance, or within it and of a lower index (surfaces by index, then exit functions).
+    fn earlier(
+        &self,
+        theta: f64,
+        w: Watched,
+        best: Option<(f64, Watched, Direction)>,
+        h: f64,
+    ) -> bool {
+        let index = |w: Watched| match w {
+            Watched::Surface(i) => i,
+            Watched::Exit(k) => S + k,
+        };
+        match best {
+            None => true,
+            Some((b, bw, _)) => {
+                let tol = self.time_tol(self.t + h) / h;
+                theta < b - tol || (theta <= b + tol && index(w) < index(bw))
+            }
+        }
+    }
+
+    /// Handles an accepted step from `t` to `t1` with end state `x1`: finds the earliest event,
+    /// cuts the step there and applies it, or moves to the end of the step.
+    pub(super) fn advance(
+        &mut self,
+        t1: f64,
+        h: f64,
+        x1: State<N>,
+        end: Option<(State<N>, Option<FilippovPoint<N>>)>,
+    ) -> Result<(), Error> {
+        let (f1, point) = match end {
+            Some(e) => e,
+            None => motion_eval(self.model, self.motion, t1, &x1, &mut self.stats)?,
+        };
+        let mut h1 = [0.0; S];
+        let mut r1 = [0.0; S];
+        for i in 0..S {
+            h1[i] = self.surface(i, t1, &x1)?;
+            if self.watch(i) != Watch::Ignore {
+                r1[i] = rate(
+                    self.model,
+                    self.motion.base_mode(),
+                    i,
+                    t1,
+                    &x1,
+                    &f1,
+                    &mut self.stats,
+                )?;
+            }
+        }
+        let e1 = exits_at(
+            self.model,
+            self.motion,
+            t1,
+            &x1,
+            point.as_ref(),
+            &mut self.stats,
+        )?;
+
+        // The earliest event in the step: (θ, watched function, direction of crossing).
+        let mut earliest: Option<(f64, Watched, Direction)> = None;
+        // The plain sign change with the earliest secant estimate goes first, so that the
+        // others are mostly dismissed by one evaluation at its crossing (below).
+        let first = (0..S)
+            .filter(|&i| {
+                let side = f64::from(self.sides[i]);
+                self.watch(i) != Watch::Ignore && self.hs[i] * side > 0.0 && h1[i] * side <= 0.0
+            })
+            .map(|i| (self.hs[i] / (self.hs[i] - h1[i]), i))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, i)| i);
+        let candidates = first
+            .map(Watched::Surface)
+            .into_iter()
+            .chain((0..S).filter(|&i| Some(i) != first).map(Watched::Surface))
+            .chain((0..2).map(Watched::Exit));
+        for w in candidates {
+            let (g0, g1, side, excursion, dir) = match w {
+                Watched::Surface(i) => {
+                    let watch = self.watch(i);
+                    if watch == Watch::Ignore {
+                        continue;
+                    }
+                    let side = f64::from(self.sides[i]);
+                    let dir = if side > 0.0 {
+                        Direction::Falling
+                    } else {
+                        Direction::Rising
+                    };
+                    let excursion = self.rates[i] * side < 0.0 && r1[i] * side > 0.0;
+                    if !watch.admits(dir) {
+                        // Only the return crossing of an excursion can be an event: locate
+                        // the unwatched crossing first, then the watched one after it.
+                        if !(excursion && self.opt.locate_events) {
+                            continue;
+                        }
+                        let Some(theta1) = self.locate(w, h, 0.0, self.hs[i], h1[i], side, true)?
+                        else {
+                            continue;
+                        };
+                        let g = self.watched_at(w, self.t, h, theta1)?;
+                        if let Some(theta) = self.locate(w, h, theta1, g, h1[i], -side, false)? {
+                            if self.earlier(theta, w, earliest, h) {
+                                earliest = Some((theta, w, dir.reverse()));
+                            }
+                        }
+                        continue;
+                    }
+                    (self.hs[i], h1[i], side, excursion, dir)
+                }
+                Watched::Exit(k) => {
+                    if !self.motion.is_sliding() || !e1[k].is_finite() {
+                        continue;
+                    }
+                    (self.exits[k], e1[k], 1.0, false, Direction::Falling)
+                }
+            };
+            let plain = g0 * side > 0.0 && g1 * side <= 0.0;
+            let theta = match (self.opt.locate_events, plain, earliest) {
+                (false, ..) => (g1 * side <= 0.0).then_some(1.0),
+                (true, true, Some((best, _, _))) => {
+                    // Only a crossing before the earliest one found so far matters: the sign
+                    // at that point decides whether there is one.
+                    let g = self.watched_at(w, self.t, h, best)?;
+                    if g * side > 0.0 {
+                        None
+                    } else {
+                        let tol = self.time_tol(self.t + h) / h;
+                        let (t0, finder) = (self.t, self.opt.root_finder);
+                        let bracket = narrow(
+                            |theta| self.watched_at(w, t0, h, theta),
+                            0.0,
+                            g0,
+                            best,
+                            g,
+                            tol,
+                            finder,
+                        )?;
+                        Some(bracket.right)
+                    }
+                }
+                (true, ..) => self.locate(w, h, 0.0, g0, g1, side, excursion)?,
+            };
+            if let Some(theta) = theta {
+                if self.earlier(theta, w, earliest, h) {
+                    earliest = Some((theta, w, dir));
+                }
+            }
+        }
+
+        match earliest {
+            None => {
+                let t0 = self.t;
+                self.emit_outputs(t1, |st, to| st.interpolate((to - t0) / h));
+                self.stats.steps_accepted += 1;
+                if self.motion.is_sliding() {
+                    self.stats.sliding_time += t1 - self.t;
+                }
+                self.t = t1;
+                self.x = x1;
+                if self.project(point)? {
+                    self.refresh()?;
+                } else {
+                    self.f = f1;
+                    self.hs = h1;
+                    self.rates = r1;
+                    self.exits = e1;
+                    for (side, &hv) in self.sides.iter_mut().zip(&h1) {
+                        if hv != 0.0 {
+                            *side = if hv > 0.0 { 1 } else { -1 };
+                        }
+                    }
+                }
+                self.record_step();
+            }
+            Some((theta, w, dir)) => {
+                let te = if theta >= 1.0 { t1 } else { self.t + theta * h };
+                let xe = if theta >= 1.0 {
+                    x1
+                } else {
+                    self.stepper.interpolate(theta)
+                };
+                let t0 = self.t;
+                self.emit_outputs(te, |st, to| st.interpolate((to - t0) / h));
+                self.stats.steps_accepted += 1;
+                if self.motion.is_sliding() {
+                    self.stats.sliding_time += te - self.t;
+                }
+                self.t = te;
+                self.x = xe;
+                // The other surfaces keep their sides: one crossed at this very instant is
+                // found on the surface, and fired, by `settle`.
+                self.record_step();
+                match w {
+                    Watched::Surface(i) => self.cross(i, dir)?,
+                    Watched::Exit(k) => self.end_sliding(k)?,
+                }
+                self.settle()?;
+                self.refresh()?;
+                self.record_step();
+            }
+        }
+        Ok(())
+    }
+
+    /// Projects a sliding state back onto its surface and says whether the state moved: for
+    /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
+    /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
+    /// state then keeps its velocity, first-same-as-last); for constrained sliding a Newton
+    /// step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed by the reset (`x ← R(t, x)`),
+    /// which puts the state back on the constraint the reset enforces.
+    ///
+    /// `point`, when given, is the Filippov point already evaluated at the current state. The
+    /// Newton step converges quadratically, so a second one is taken only if the first leaves
+    /// the correction above that threshold.
+    pub(super) fn project(&mut self, point: Option<FilippovPoint<N>>) -> Result<bool, Error> {
+        match self.motion {
+            Motion::Mode(_) => Ok(false),
+            Motion::Filippov {
+                surface,
+                alpha,
+                beta,
+                ..
+            } => {
+                let mut point = point;
+                let mut moved = false;
+                for _ in 0..2 {
+                    let hv = self.surface_here(surface)?;
+                    if hv == 0.0 {
+                        break;
+                    }
+                    let p = match point.take() {
+                        Some(p) => p,
+                        None => filippov_point(
+                            self.model,
+                            surface,
+                            alpha,
+                            beta,
+                            self.t,
+                            &self.x,
+                            &mut self.stats,
+                        )?,
+                    };
+                    let dx = (p.fa - p.fb) * (hv / (p.na - p.nb));
+                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
+                        break;
+                    }
+                    self.x -= dx;
+                    moved = true;
+                }
+                Ok(moved)
+            }
+            Motion::Constrained {
+                surface,
+                mode,
+                direction,
+                ..
+            } => {
+                let hv = self.surface_here(surface)?;
+                if hv != 0.0 {
+                    let g = gradient(self.model, surface, self.t, &self.x, &mut self.stats);
+                    let g2 = g.norm_squared();
+                    if g2 > 0.0 && g2.is_finite() {
+                        self.x -= g * (hv / g2);
+                    }
+                }
+                self.x = reset(
+                    self.model,
+                    mode,
+                    surface,
+                    direction_of(direction),
+                    self.t,
+                    &self.x,
+                )?;
+                Ok(true)
+            }
+        }
+    }
+
+    /// Ends the sliding motion because exit function `k` reached zero, from the state
+    /// projected onto the sliding surface.
+    pub(super) fn end_sliding(&mut self, k: usize) -> Result<(), Error> {
+        let _ = self.project(None)?;
+        let before = self.motion;
+        let (surface, mode, side) = match before {
+            Motion::Mode(_) => return Ok(()),
+            Motion::Filippov {
+                surface,
+                alpha,
+                beta,
+                alpha_side,
+            } => {
+                if k == 0 {
+                    (surface, alpha, alpha_side)
+                } else {
+                    (surface, beta, -alpha_side)
+                }
+            }
+            Motion::Constrained {
+                surface,
+                mode,
+                direction,
+                ..
+            } => (surface, mode, -direction),
+        };
+        self.motion = Motion::Mode(mode);
+        self.sides[surface] = side;
+        self.log(surface, EventKind::SlidingEnd, before)
+    }
+}

@@ -1,0 +1,467 @@
+//! The simulation driver: stepping, event detection and location, transitions, sliding.
+//!
+//! One loop serves every method. After each accepted step the driver evaluates every
+//! switching function at the end of the step and compares its sign with the side the state was
+//! on; a watched surface whose sign changed, or whose rates at the two ends say it was
+//! approached and left again (a double crossing, searched on the dense output), is located on
+//! the dense output by the root finder. The earliest event is taken (ties go to the lowest
+//! surface index), the step is cut there, the transition is applied at the first point past
+//! the crossing, and the state is *settled*: every surface the state sits on is examined with
+//! the new field, which decides between crossing, sliding and a further event at the same
+//! instant.
+
+mod events;
+mod seed;
+mod transitions;
+
+use crate::error::Error;
+use crate::model::{Direction, Model, State, Watch};
+use crate::options::{Method, Options, SlidingMethod};
+use crate::sliding::{
+    at, curvature, exits_at, mode_field, motion_eval, motion_velocity, rate, rate_estimate,
+};
+use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
+use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
+
+/// Simulates `model` from mode `mode` and state `x0` at `t0` until `t_end`.
+///
+/// Returns the trajectory, or a typed error naming time, mode and state. A Zeno accumulation
+/// the model does not continue past ends the run early with [`Termination::Zeno`].
+pub fn simulate<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    t0: f64,
+    x0: State<N>,
+    t_end: f64,
+    options: &Options,
+) -> Result<Trajectory<Md::Mode, N>, Error>
+where
+    Md: Model<N, S>,
+{
+    if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+        return Err(Error::InvalidTimeSpan { t0, t_end });
+    }
+    options.validate(t0, t_end)?;
+    let mut bad = None;
+    model.visit_parameters(&mut |name, value| {
+        if !value.is_finite() && bad.is_none() {
+            bad = Some(Error::NonFiniteParameter { name, value });
+        }
+    });
+    if let Some(e) = bad {
+        return Err(e);
+    }
+    if !x0.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteInitialState(at(
+            t0,
+            &Motion::Mode(mode),
+            &x0,
+        )));
+    }
+    match options.method {
+        Method::DormandPrince => {
+            let stepper = DormandPrince::new(options.atol, options.rtol);
+            Engine::new(model, options, stepper, mode, t0, x0, t_end).run()
+        }
+        Method::Euler { .. } => {
+            Engine::new(model, options, Euler::new(), mode, t0, x0, t_end).run()
+        }
+        Method::Rk4 { .. } => Engine::new(model, options, Rk4::new(), mode, t0, x0, t_end).run(),
+    }
+}
+
+/// `h_i(t, x)`, counted and checked for finiteness (the error names `motion`).
+fn checked_surface<Md, const N: usize, const S: usize>(
+    model: &Md,
+    motion: &Motion<Md::Mode>,
+    stats: &mut Stats,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    stats.surface_evaluations += 1;
+    let h = model.surface(i, t, x);
+    if h.is_finite() {
+        Ok(h)
+    } else {
+        Err(Error::NonFiniteSurface {
+            surface: i,
+            at: at(t, motion, x),
+        })
+    }
+}
+
+/// PI step-size controller (Hairer & Wanner, `dopri5`): `h_new = h · fac`,
+/// `fac = 0.9 err^{−α} err_prev^{β}`, `α = 1/q − 0.75 β`, `β = 0.04`, `q` the order used for
+/// control, `fac` limited to `[0.2, 10]` and to `≤ 1` right after a rejection.
+struct Controller {
+    alpha: f64,
+    beta: f64,
+    err_prev: f64,
+    rejected: bool,
+}
+
+impl Controller {
+    fn new(order: u32) -> Self {
+        let beta = 0.04;
+        Controller {
+            alpha: 1.0 / f64::from(order) - 0.75 * beta,
+            beta,
+            err_prev: 1e-4,
+            rejected: false,
+        }
+    }
+
+    /// Factor for the next step after an accepted step with error `err ≤ 1`.
+    fn accept(&mut self, err: f64) -> f64 {
+        let err = err.max(1e-10);
+        let mut fac = 0.9 * err.powf(-self.alpha) * self.err_prev.powf(self.beta);
+        fac = fac.clamp(0.2, 10.0);
+        if self.rejected {
+            fac = fac.min(1.0);
+        }
+        self.err_prev = err.max(1e-4);
+        self.rejected = false;
+        fac
+    }
+
+    /// Factor for the retry after a rejected step with error `err > 1`.
+    fn reject(&mut self, err: f64) -> f64 {
+        self.rejected = true;
+        if err.is_finite() {
+            (0.9 * err.powf(-self.alpha)).clamp(0.2, 1.0)
+        } else {
+            0.2
+        }
+    }
+}
+
+/// A function watched for sign changes over a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Watched {
+    /// Switching function `i`.
+    Surface(usize),
+    /// Exit function `k` (0 or 1) of the sliding motion.
+    Exit(usize),
+}
+
+struct Engine<'a, Md, St, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    model: &'a Md,
+    opt: &'a Options,
+    stepper: St,
+    t_end: f64,
+    t: f64,
+    x: State<N>,
+    /// Velocity of the motion at `(t, x)`.
+    f: State<N>,
+    motion: Motion<Md::Mode>,
+    /// Side (`±1`) of each surface the state is on.
+    sides: [i8; S],
+    /// Switching-function values at `(t, x)`.
+    hs: [f64; S],
+    /// Rates of watched switching functions at `(t, x)` (0 for unwatched ones).
+    rates: [f64; S],
+    /// Exit-function values of the sliding motion at `(t, x)`.
+    exits: [f64; 2],
+    stats: Stats,
+    steps: Vec<Sample<Md::Mode, N>>,
+    outputs: Vec<Sample<Md::Mode, N>>,
+    next_output: usize,
+    events: Vec<Event<Md::Mode, N>>,
+    instant: f64,
+    events_at_instant: usize,
+    /// Per surface: time of the last jump, the interval before it, and how many intervals in a
+    /// row have shrunk.
+    zeno: [(f64, f64, u32); S],
+    termination: Termination<Md::Mode, N>,
+    /// The last dense-output point of the current step, `(θ, x)`.
+    dense_cache: Option<(f64, State<N>)>,
+}
+
+impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    fn new(
+        model: &'a Md,
+        opt: &'a Options,
+        stepper: St,
+        mode: Md::Mode,
+        t0: f64,
+        x0: State<N>,
+        t_end: f64,
+    ) -> Self {
+        Engine {
+            model,
+            opt,
+            stepper,
+            t_end,
+            t: t0,
+            x: x0,
+            f: State::zeros(),
+            motion: Motion::Mode(mode),
+            sides: [0; S],
+            hs: [0.0; S],
+            rates: [0.0; S],
+            exits: [f64::INFINITY; 2],
+            stats: Stats::default(),
+            steps: Vec::new(),
+            outputs: Vec::new(),
+            next_output: 0,
+            events: Vec::new(),
+            instant: f64::NAN,
+            events_at_instant: 0,
+            zeno: [(f64::NAN, f64::NAN, 0); S],
+            termination: Termination::Completed,
+            dense_cache: None,
+        }
+    }
+
+    fn here(&self) -> crate::error::At {
+        at(self.t, &self.motion, &self.x)
+    }
+
+    /// Switching function `i` at the current point.
+    fn surface_here(&mut self, i: usize) -> Result<f64, Error> {
+        checked_surface(
+            self.model,
+            &self.motion,
+            &mut self.stats,
+            i,
+            self.t,
+            &self.x,
+        )
+    }
+
+    /// Switching function `i` at `(t, x)`, counted and checked.
+    fn surface(&mut self, i: usize, t: f64, x: &State<N>) -> Result<f64, Error> {
+        checked_surface(self.model, &self.motion, &mut self.stats, i, t, x)
+    }
+
+    /// The surface a sliding motion slides along.
+    fn sliding_surface(&self) -> Option<usize> {
+        match self.motion {
+            Motion::Mode(_) => None,
+            Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => Some(surface),
+        }
+    }
+
+    /// Whether surface `i` is watched for crossings in the current motion.
+    fn watch(&self, i: usize) -> Watch {
+        if self.sliding_surface() == Some(i) {
+            Watch::Ignore
+        } else {
+            self.model.watch(self.motion.base_mode(), i)
+        }
+    }
+
+    fn time_tol(&self, t: f64) -> f64 {
+        self.opt.event_tol * t.abs().max(1.0)
+    }
+
+    /// How the field of `mode` moves `h_i` at the current point: the direction and the order of
+    /// contact — 1 when the rate `dh/dt` is nonzero beyond its error estimate (see
+    /// [`rate_estimate`]), 2 when the rate vanishes and the curvature `d²h/dt²` does not
+    /// (`|d²h/dt²| > 1e-6 (1 + ‖f‖∞)²`, above the accuracy of the second difference) — or
+    /// `None` when the field is flat to second order.
+    fn contact(&mut self, mode: Md::Mode, i: usize) -> Result<Option<(Direction, u8)>, Error> {
+        let f = mode_field(self.model, mode, self.t, &self.x, &mut self.stats)?;
+        let (r, err) = rate_estimate(self.model, i, self.t, &self.x, &f, &mut self.stats);
+        if r.abs() > 4.0 * err {
+            return Ok(Direction::of_rate(r).map(|d| (d, 1)));
+        }
+        let c = curvature(self.model, mode, i, self.t, &self.x, &mut self.stats)?;
+        if c.abs() <= 1e-6 * (1.0 + f.amax()).powi(2) {
+            Ok(None)
+        } else {
+            Ok(Direction::of_rate(c).map(|d| (d, 2)))
+        }
+    }
+
+    fn run(mut self) -> Result<Trajectory<Md::Mode, N>, Error> {
+        self.settle()?;
+        self.refresh()?;
+        self.record_step();
+        let (t0, x0) = (self.t, self.x);
+        self.emit_outputs(t0, |_, _| x0);
+        let mut controller = Controller::new(self.stepper.order());
+        let mut h = match self.opt.method {
+            Method::DormandPrince => match self.opt.h_init {
+                Some(h) => h,
+                None => self.initial_step()?,
+            },
+            Method::Euler { step } | Method::Rk4 { step } => step,
+        };
+        while self.t < self.t_end && self.termination == Termination::Completed {
+            if self.stats.steps_accepted >= self.opt.max_steps {
+                return Err(Error::StepLimit {
+                    limit: self.opt.max_steps,
+                    at: self.here(),
+                });
+            }
+            if let (true, SlidingMethod::SeedBisection { step, halvings }) =
+                (self.motion.is_sliding(), self.opt.sliding)
+            {
+                self.seed_step(step, halvings)?;
+                continue;
+            }
+            let remaining = self.t_end - self.t;
+            let mut h_try = h.min(self.opt.h_max).min(remaining);
+            if remaining - h_try <= self.time_tol(self.t_end) {
+                h_try = remaining;
+            }
+            let h_min = self.opt.h_min_relative * self.t.abs().max(1.0);
+            if h_try < h_min && h_try < remaining {
+                return Err(Error::StepSizeUnderflow {
+                    h: h_try,
+                    at: self.here(),
+                });
+            }
+            let (t, x, f) = (self.t, self.x, self.f);
+            let model = self.model;
+            let motion = self.motion;
+            let stats = &mut self.stats;
+            // The Filippov point of the last evaluation: for methods that evaluate the field at
+            // the end of the step (Dormand–Prince's last stage, RK4's f₁) it is the end point's.
+            let mut last = None;
+            self.dense_cache = None;
+            let attempt = self.stepper.attempt(
+                &mut |tt, xx: &State<N>| {
+                    let (v, point) = motion_eval(model, motion, tt, xx, stats)?;
+                    last = point;
+                    Ok(v)
+                },
+                t,
+                &x,
+                &f,
+                h_try,
+            )?;
+            if self.stepper.adaptive() {
+                if attempt.error.is_nan() || attempt.error > 1.0 {
+                    self.stats.steps_rejected += 1;
+                    h = h_try * controller.reject(attempt.error);
+                    if h < h_min {
+                        return Err(Error::StepSizeUnderflow { h, at: self.here() });
+                    }
+                    continue;
+                }
+                h = h_try * controller.accept(attempt.error);
+            }
+            let t1 = if h_try == remaining {
+                self.t_end
+            } else {
+                t + h_try
+            };
+            let end = attempt.f.map(|f| (f, last));
+            self.advance(t1, h_try, attempt.x, end)?;
+        }
+        let last = Sample {
+            t: self.t,
+            x: self.x,
+            motion: self.motion,
+        };
+        if self.opt.save_steps && self.steps.last() != Some(&last) {
+            self.steps.push(last);
+        }
+        self.stats.events = self.events.len();
+        Ok(Trajectory {
+            steps: self.steps,
+            outputs: self.outputs,
+            events: self.events,
+            stats: self.stats,
+            last,
+            termination: self.termination,
+        })
+    }
+
+    /// Hairer's starting step: `h₀ = 0.01 ‖x‖/‖f‖`, refined by an explicit Euler probe so that
+    /// `h^{p+1} max(‖f‖, ‖f'‖) ≈ 0.01`.
+    fn initial_step(&mut self) -> Result<f64, Error> {
+        let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+        let zero = State::<N>::zeros();
+        let d0 = scaled_norm(&self.x, &self.x, &zero, atol, rtol);
+        let d1 = scaled_norm(&self.f, &self.x, &zero, atol, rtol);
+        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        h0 = h0
+            .min(self.opt.h_max)
+            .min((self.t_end - self.t).max(1e-300));
+        let x1 = self.x + self.f * h0;
+        let f1 = motion_velocity(self.model, self.motion, self.t + h0, &x1, &mut self.stats)?;
+        let d2 = scaled_norm(&(f1 - self.f), &self.x, &zero, atol, rtol) / h0;
+        let order = f64::from(self.stepper.order());
+        let h1 = if d1.max(d2) <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d1.max(d2)).powf(1.0 / order)
+        };
+        Ok((100.0 * h0).min(h1).min(self.opt.h_max))
+    }
+
+    /// Recomputes the velocity, switching functions, rates and exit values at `(t, x)`.
+    fn refresh(&mut self) -> Result<(), Error> {
+        let (f, point) = motion_eval(self.model, self.motion, self.t, &self.x, &mut self.stats)?;
+        self.f = f;
+        let (t, x) = (self.t, self.x);
+        for i in 0..S {
+            self.hs[i] = self.surface(i, t, &x)?;
+            self.rates[i] = if self.watch(i) == Watch::Ignore {
+                0.0
+            } else {
+                rate(
+                    self.model,
+                    self.motion.base_mode(),
+                    i,
+                    t,
+                    &x,
+                    &f,
+                    &mut self.stats,
+                )?
+            };
+        }
+        self.exits = exits_at(
+            self.model,
+            self.motion,
+            t,
+            &x,
+            point.as_ref(),
+            &mut self.stats,
+        )?;
+        Ok(())
+    }
+
+    /// Samples the requested output times in `(t, t_new]` (or `[t, t_new]` at the start).
+    fn emit_outputs(&mut self, t_new: f64, state_at: impl Fn(&St, f64) -> State<N>) {
+        while let Some(&to) = self.opt.output_times.get(self.next_output) {
+            if to > t_new {
+                break;
+            }
+            self.outputs.push(Sample {
+                t: to,
+                x: state_at(&self.stepper, to),
+                motion: self.motion,
+            });
+            self.next_output += 1;
+        }
+    }
+
+    fn record_step(&mut self) {
+        if self.opt.save_steps {
+            self.steps.push(Sample {
+                t: self.t,
+                x: self.x,
+                motion: self.motion,
+            });
+        }
+    }
+}
