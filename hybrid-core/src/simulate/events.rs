@@ -12,6 +12,9 @@ use crate::sliding::{
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
 
+/// A step with an event is retried ending this fraction of the step past the event.
+const RETRY_MARGIN: f64 = 1e-3;
+
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
     Md: Model<N, S>,
@@ -152,7 +155,7 @@ where
         h: f64,
         x1: State<N>,
         end: Option<(State<N>, Option<FilippovPoint<N>>)>,
-    ) -> Result<(), Error> {
+    ) -> Result<Option<f64>, Error> {
         let (f1, point) = match end {
             Some(e) => e,
             None => motion_eval(self.model, self.motion, t1, &x1, &mut self.stats)?,
@@ -273,6 +276,19 @@ where
             }
         }
 
+        // An event inside an adaptive step is located on the dense output, which is a
+        // 4th-order interpolant whose error peaks mid-step. Retry the step once, shortened to
+        // end just past the event, where the interpolant meets the 5th-order solution: the
+        // event is then located (and the state there taken) to the accuracy of the step.
+        if let Some((theta, _, _)) = earliest {
+            if !self.retrying
+                && self.stepper.adaptive()
+                && theta < 1.0 - 2.0 * RETRY_MARGIN
+                && theta * h > 100.0 * self.time_tol(self.t)
+            {
+                return Ok(Some(theta + RETRY_MARGIN));
+            }
+        }
         match earliest {
             None => {
                 let t0 = self.t;
@@ -325,7 +341,7 @@ where
                 self.record_step();
             }
         }
-        Ok(())
+        Ok(None)
     }
 
     /// Projects a sliding state back onto its surface and says whether the state moved: for

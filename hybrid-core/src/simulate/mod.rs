@@ -4,8 +4,9 @@
 //! switching function at the end of the step and compares its sign with the side the state was
 //! on; a watched surface whose sign changed, or whose rates at the two ends say it was
 //! approached and left again (a double crossing, searched on the dense output), is located on
-//! the dense output by the root finder. The earliest event is taken (ties go to the lowest
-//! surface index), the step is cut there, the transition is applied at the first point past
+//! the dense output by the root finder (for an adaptive method after retrying the step
+//! shortened to end just past the event, where the interpolant is as accurate as the step).
+//! The earliest event is taken (ties go to the lowest surface index), the step is cut there, the transition is applied at the first point past
 //! the crossing, and the state is *settled*: every surface the state sits on is examined with
 //! the new field, which decides between crossing, sliding and a further event at the same
 //! instant.
@@ -182,6 +183,8 @@ where
     termination: Termination<Md::Mode, N>,
     /// The last dense-output point of the current step, `(θ, x)`.
     dense_cache: Option<(f64, State<N>)>,
+    /// Whether the current step is the retry of a step cut short at an event.
+    retrying: bool,
 }
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
@@ -221,6 +224,7 @@ where
             zeno: [(f64::NAN, f64::NAN, 0); S],
             termination: Termination::Completed,
             dense_cache: None,
+            retrying: false,
         }
     }
 
@@ -292,6 +296,7 @@ where
         let (t0, x0) = (self.t, self.x);
         self.emit_outputs(t0, |_, _| x0);
         let mut controller = Controller::new(self.stepper.order());
+        let mut resume_h: Option<f64> = None;
         let mut h = match self.opt.method {
             Method::DormandPrince => match self.opt.h_init {
                 Some(h) => h,
@@ -360,7 +365,18 @@ where
                 t + h_try
             };
             let end = attempt.f.map(|f| (f, last));
-            self.advance(t1, h_try, attempt.x, end)?;
+            if let Some(fraction) = self.advance(t1, h_try, attempt.x, end)? {
+                // Retry shortened to just past the event; the proposal for the step after it
+                // is the one this (full) step earned.
+                self.retrying = true;
+                resume_h = Some(h);
+                h = h_try * fraction;
+                continue;
+            }
+            self.retrying = false;
+            if let Some(resume) = resume_h.take() {
+                h = resume;
+            }
         }
         let last = Sample {
             t: self.t,
