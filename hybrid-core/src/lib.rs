@@ -15,15 +15,20 @@
 //! * the fields agree in sign: the state **crosses**, the mode changes;
 //! * both push into the surface: the state **slides** with Filippov's equivalent field
 //!   `v = r fα + (1 − r) fβ`, `r = fβn/(fβn − fαn)`, integrated by the same stepper at large
-//!   steps and projected back onto the surface after every step; sliding ends where `r`
+//!   steps and projected back onto the surface whenever a step leaves it by more than a
+//!   thousandth of the tolerance; sliding ends where `r`
 //!   reaches 0 or 1 (a tangency), located as an event, and the motion continues in the mode
 //!   that leaves;
 //! * both push away: the surface **repels**; the engine logs it and takes the mode on the
 //!   positive side.
 //!
 //! After a jump whose reset maps the state to itself while the new field presses on into the
-//! guard (an inelastic collision), the engine slides along the guard with the flow-then-reset
-//! limit `v = ∂R/∂t + DR·f` until the field stops pressing (see [`Motion::Constrained`]).
+//! guard (an inelastic collision), and the reset would undo the departure of the flow, the
+//! engine slides along the guard with the flow-then-reset limit `v = ∂R/∂t + DR·f` until the
+//! field stops pressing (see [`Motion::Constrained`]).
+//!
+//! Sliding is on one surface at a time; simultaneous sliding on several surfaces is not
+//! implemented.
 //!
 //! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
 //! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.

@@ -75,7 +75,8 @@ pub struct Options {
     pub root_finder: RootFinder,
     /// Event times are located to within `event_tol · max(1, |t|)`.
     pub event_tol: f64,
-    /// A switching function whose magnitude is at most this is "on" its surface after an event.
+    /// After an event the state is "on" a surface where
+    /// `|h| ≤ surface_tol + 4 |dh/dt| event_tol max(1, |t|)`.
     pub surface_tol: f64,
     /// Number of equally spaced samples of the dense output searched for a double crossing
     /// when the rates at the ends of a step say that a surface was approached and left again.

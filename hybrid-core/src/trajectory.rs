@@ -135,11 +135,13 @@ pub struct Event<M, const N: usize> {
 /// Counters of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
-    /// Accepted steps (including steps cut short at an event).
+    /// Accepted steps (including steps cut short at an event; a step retried shortened to an
+    /// event counts once).
     pub steps_accepted: usize,
     /// Steps rejected by error control.
     pub steps_rejected: usize,
-    /// Evaluations of a mode's vector field (a sliding field costs two).
+    /// Evaluations of a mode's vector field (a sliding field costs two), including those of
+    /// rejected and retried step attempts.
     pub field_evaluations: usize,
     /// Evaluations of a single switching function.
     pub surface_evaluations: usize,
