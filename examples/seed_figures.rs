@@ -91,6 +91,45 @@ fn run<Md: hybrid::Model<2, 1>>(
     })
 }
 
+/// Fixed-step forward Euler without sliding handling, the seed's Algorithm 1 at the same step,
+/// and the engine (dense output on a grid of 3000 intervals), on one model.
+#[allow(clippy::too_many_arguments)]
+fn three_ways<Md: hybrid::Model<2, 1>>(
+    model: &Md,
+    mode: Md::Mode,
+    x0: State<2>,
+    t_end: f64,
+    step: f64,
+    engine: &str,
+    exact: &dyn Fn(f64) -> [f64; 2],
+) -> Res<Vec<Run>> {
+    let dense = Options {
+        output_times: grid(t_end, 3000),
+        ..Options::default()
+    };
+    Ok(vec![
+        run(
+            &format!("forward Euler, T = {step} (naive)"),
+            model,
+            mode,
+            x0,
+            t_end,
+            &Options::naive_euler(step),
+            exact,
+        )?,
+        run(
+            &format!("seed Algorithm 1 (Euler T = {step}, 20 halvings)"),
+            model,
+            mode,
+            x0,
+            t_end,
+            &Options::seed_algorithm(step, 20),
+            exact,
+        )?,
+        run(engine, model, mode, x0, t_end, &dense, exact)?,
+    ])
+}
+
 fn grid(t_end: f64, n: usize) -> Vec<f64> {
     (0..=n).map(|k| t_end * k as f64 / n as f64).collect()
 }
@@ -345,38 +384,15 @@ fn evaporator(dir: &Path) -> Res<()> {
     let exact = &exact;
     let x0 = Evaporator::state(0.0, 0.0);
     let step = 0.025;
-    let runs = vec![
-        run(
-            "forward Euler, T = 0.025 (naive)",
-            &m,
-            EvaporatorMode::Closed,
-            x0,
-            t_end,
-            &Options::naive_euler(step),
-            exact,
-        )?,
-        run(
-            "seed Algorithm 1 (Euler T = 0.025, 20 halvings)",
-            &m,
-            EvaporatorMode::Closed,
-            x0,
-            t_end,
-            &Options::seed_algorithm(step, 20),
-            exact,
-        )?,
-        run(
-            "engine (Dormand-Prince 5(4), Filippov)",
-            &m,
-            EvaporatorMode::Closed,
-            x0,
-            t_end,
-            &Options {
-                output_times: grid(t_end, 3000),
-                ..Options::default()
-            },
-            exact,
-        )?,
-    ];
+    let runs = three_ways(
+        &m,
+        EvaporatorMode::Closed,
+        x0,
+        t_end,
+        step,
+        "engine (Dormand-Prince 5(4), Filippov)",
+        exact,
+    )?;
     table(
         &format!(
             "Evaporator (seed Fig. 10 parameters, Lth = {}), t in [0, {t_end}], largest error of a step \
@@ -628,38 +644,15 @@ fn cam(dir: &Path, c: f64) -> Res<()> {
     let exact = &exact;
     let x0 = CamFollower::state(0.0, 0.0);
     let step = 0.01;
-    let runs = vec![
-        run(
-            "forward Euler, T = 0.01 (naive)",
-            &m,
-            CamFollowerMode::Free,
-            x0,
-            t_end,
-            &Options::naive_euler(step),
-            exact,
-        )?,
-        run(
-            "seed Algorithm 1 (Euler T = 0.01)",
-            &m,
-            CamFollowerMode::Free,
-            x0,
-            t_end,
-            &Options::seed_algorithm(step, 20),
-            exact,
-        )?,
-        run(
-            "engine (Dormand-Prince 5(4), constrained)",
-            &m,
-            CamFollowerMode::Free,
-            x0,
-            t_end,
-            &Options {
-                output_times: grid(t_end, 3000),
-                ..Options::default()
-            },
-            exact,
-        )?,
-    ];
+    let runs = three_ways(
+        &m,
+        CamFollowerMode::Free,
+        x0,
+        t_end,
+        step,
+        "engine (Dormand-Prince 5(4), constrained)",
+        exact,
+    )?;
     table(
         &format!(
             "Cam-follower (R = {}, m = {}, C = {c}), t in [0, {t_end}], largest error of a step \
