@@ -1,11 +1,15 @@
-//! The engine's hand-written test models (tests/common) rewritten with `hybrid::model!`: the
-//! trajectories must be bit-identical — the macro adds nothing and loses nothing.
+//! The engine's hand-written test models (tests/common) rewritten with `hybrid::model!` (the
+//! bouncing ball is the one of `examples/models`): the trajectories must be bit-identical — the
+//! macro adds nothing and loses nothing.
 
 mod common;
+#[path = "../examples/models/mod.rs"]
+mod models;
 
 use common::*;
 use hybrid::nalgebra::vector;
 use hybrid::{simulate, Model, Options, State, Trajectory};
+use models::ball::{Ball as BallM, BallMode as BallMMode};
 use std::fmt::Debug;
 
 hybrid::model! {
@@ -41,26 +45,6 @@ hybrid::model! {
         surface plane = x;
         mode Neg where plane < 0 { d(x) = v; d(v) = -x; }
         mode Pos where plane > 0 { d(x) = v; d(v) = -x; }
-    }
-}
-
-hybrid::model! {
-    /// The bouncing ball, at rest after its Zeno point.
-    model BallM {
-        param g: f64 = 9.81;
-        param e: f64 = 0.8;
-        state height, velocity;
-        surface floor = height;
-        mode Flight {
-            d(height) = velocity;
-            d(velocity) = -g;
-            on floor falling => Flight { velocity = -e * velocity; }
-            zeno floor => Rest { height = 0.0; velocity = 0.0; }
-        }
-        mode Rest {
-            d(height) = 0.0;
-            d(velocity) = 0.0;
-        }
     }
 }
 

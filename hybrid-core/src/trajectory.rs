@@ -51,6 +51,14 @@ impl<M: Copy> Motion<M> {
         }
     }
 
+    /// The surface a sliding motion slides along (`None` for a mode's field).
+    pub fn sliding_surface(&self) -> Option<usize> {
+        match *self {
+            Motion::Mode(_) => None,
+            Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => Some(surface),
+        }
+    }
+
     /// Whether the motion is a sliding motion.
     pub fn is_sliding(&self) -> bool {
         !matches!(self, Motion::Mode(_))

@@ -251,10 +251,7 @@ where
 
     /// The surface a sliding motion slides along.
     fn sliding_surface(&self) -> Option<usize> {
-        match self.motion {
-            Motion::Mode(_) => None,
-            Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => Some(surface),
-        }
+        self.motion.sliding_surface()
     }
 
     /// Whether surface `i` is watched for crossings in the current motion.

@@ -32,21 +32,14 @@ where
                 }
             }
             let before = self.motion;
+            let surface = self.sliding_surface().unwrap_or(i);
             self.motion = Motion::Mode(m);
-            let surface = self.sliding_surface_of(before);
             self.log(surface, EventKind::SlidingEnd, before)?;
         }
         match transition {
             Transition::None => Ok(()),
             Transition::Switch(beta) => self.region(i, d, m, beta),
             Transition::Jump { mode, state } => self.jump(i, d, m, mode, state),
-        }
-    }
-
-    pub(super) fn sliding_surface_of(&self, motion: Motion<Md::Mode>) -> usize {
-        match motion {
-            Motion::Mode(_) => 0,
-            Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => surface,
         }
     }
 
