@@ -16,7 +16,11 @@ fn main() -> Result<(), hybrid::Error> {
     };
     let x0 = Evaporator::state(m.lth, r.p_slide);
     let mut sum = 0.0;
-    for _ in 0..200 {
+    let runs: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(200);
+    for _ in 0..runs {
         let traj = simulate(
             &m,
             EvaporatorMode::Open,

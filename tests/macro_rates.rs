@@ -54,3 +54,57 @@ fn exact_rates_match_the_central_difference() {
         );
     }
 }
+
+hybrid::model! {
+    /// Four region modes on two surfaces, one of them opaque to the differentiator, with
+    /// `let` bindings that the fused Filippov evaluation must keep apart.
+    model Quadrants {
+        param k: f64 = 0.8;
+        state x, y;
+        surface vertical = x - 0.1 * t;
+        surface wavy = helper(y) - 0.25 + 0.0 * x;
+        mode A where vertical < 0, wavy < 0 { let u = k * y; d(x) = 1.0 + u; d(y) = x / (1.0 + u * u); }
+        mode B where vertical > 0, wavy < 0 { let u = -k * x; d(x) = -1.0 + u; d(y) = x * y; }
+        mode C where vertical < 0, wavy > 0 { let u = 2.0; d(x) = u; d(y) = -y; }
+        mode D where vertical > 0, wavy > 0 { let u = (x * y).sin(); d(x) = -u - 1.0; d(y) = -2.0 * y; }
+    }
+}
+
+/// The generic evaluation `Model::filippov_point` defaults to: both fields, both rates.
+fn generic<M: Model<2, 2>>(
+    m: &M,
+    i: usize,
+    a: M::Mode,
+    b: M::Mode,
+    t: f64,
+    x: &hybrid::State<2>,
+) -> hybrid::FilippovPoint<2> {
+    let (fa, fb) = (m.field(a, t, x), m.field(b, t, x));
+    hybrid::FilippovPoint {
+        na: m.surface_rate(i, t, x, &fa),
+        nb: m.surface_rate(i, t, x, &fb),
+        fa,
+        fb,
+    }
+}
+
+#[test]
+fn fused_filippov_points_equal_the_generic_evaluation() {
+    use QuadrantsMode::*;
+    let m = Quadrants::default();
+    // Every ordered pair on every surface: neighbours take the fused arms, the others (A|D
+    // across either surface) the generic fallback; all agree bit for bit.
+    for (t, x) in [(0.3, vector![0.4, -0.8]), (1.7, vector![-1.1, 0.25])] {
+        for i in 0..2 {
+            for a in Quadrants::MODES {
+                for b in Quadrants::MODES {
+                    let fused = m.filippov_point(i, a, b, t, &x);
+                    assert_eq!(fused, generic(&m, i, a, b, t, &x), "{i} {a} {b} at {t}");
+                }
+            }
+        }
+        // The fused arm for `A|B` across `vertical` uses the exact rate `x' − 0.1`.
+        let p = m.filippov_point(0, A, B, t, &x);
+        assert_eq!(p.na, p.fa[0] - 0.1);
+    }
+}

@@ -25,25 +25,8 @@
 //! lasts while `f` keeps pressing into the guard.
 
 use crate::error::{At, Error};
-use crate::model::{Direction, Model, State, Transition};
+use crate::model::{Direction, FilippovPoint, Model, State, Transition};
 use crate::trajectory::{Motion, Stats};
-
-/// Fields and normal components at a point of a Filippov sliding motion.
-#[derive(Clone, Copy)]
-pub(crate) struct FilippovPoint<const N: usize> {
-    pub fa: State<N>,
-    pub fb: State<N>,
-    pub na: f64,
-    pub nb: f64,
-}
-
-impl<const N: usize> FilippovPoint<N> {
-    /// Filippov's convex combination `r fα + (1 − r) fβ`.
-    pub fn velocity(&self) -> State<N> {
-        let r = self.nb / (self.nb - self.na);
-        self.fa * r + self.fb * (1.0 - r)
-    }
-}
 
 /// `At` for an error report.
 pub(crate) fn at<M: core::fmt::Debug, const N: usize>(
@@ -59,6 +42,7 @@ pub(crate) fn at<M: core::fmt::Debug, const N: usize>(
 }
 
 /// A mode's field, counted and checked for finiteness.
+#[inline]
 pub(crate) fn mode_field<Md, const N: usize, const S: usize>(
     model: &Md,
     mode: Md::Mode,
@@ -103,8 +87,31 @@ where
     }
 }
 
-/// Both fields and normal components for Filippov sliding on `surface`.
+/// Both fields and normal components for Filippov sliding on `surface` ([`Model::filippov_point`]),
+/// counted as two field and two rate evaluations. Finiteness is checked by the caller on the
+/// velocity and the normal components, which every non-finite input reaches.
+#[inline]
 pub(crate) fn filippov_point<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> FilippovPoint<N>
+where
+    Md: Model<N, S>,
+{
+    stats.field_evaluations += 2;
+    stats.surface_evaluations += 2;
+    model.filippov_point(surface, alpha, beta, t, x)
+}
+
+/// The Filippov point on `surface` between `alpha` and `beta` at `(t, x)` where sliding is not
+/// yet established (its velocity may be undefined), with the fields and normal components
+/// checked for finiteness; a non-finite field names its mode.
+pub(crate) fn filippov_point_checked<Md, const N: usize, const S: usize>(
     model: &Md,
     surface: usize,
     alpha: Md::Mode,
@@ -116,11 +123,52 @@ pub(crate) fn filippov_point<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let fa = mode_field(model, alpha, t, x, stats)?;
-    let fb = mode_field(model, beta, t, x, stats)?;
-    let na = rate(model, alpha, surface, t, x, &fa, stats)?;
-    let nb = rate(model, beta, surface, t, x, &fb, stats)?;
-    Ok(FilippovPoint { fa, fb, na, nb })
+    let p = filippov_point(model, surface, alpha, beta, t, x, stats);
+    for (f, n, mode) in [(&p.fa, p.na, alpha), (&p.fb, p.nb, beta)] {
+        if !f.iter().all(|c| c.is_finite()) {
+            return Err(Error::NonFiniteField(at(t, &Motion::Mode(mode), x)));
+        }
+        if !n.is_finite() {
+            return Err(Error::NonFiniteSurface {
+                surface,
+                at: at(t, &Motion::Mode(mode), x),
+            });
+        }
+    }
+    Ok(p)
+}
+
+/// The Filippov point of sliding on `surface` between `alpha` and `beta` at `(t, x)` with its
+/// velocity, checked for finiteness: a non-finite field or normal component makes `r` or `v`
+/// non-finite. `alpha_side` names the motion in an error.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    alpha_side: i8,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<(State<N>, FilippovPoint<N>), Error>
+where
+    Md: Model<N, S>,
+{
+    let p = filippov_point(model, surface, alpha, beta, t, x, stats);
+    let v = p.velocity();
+    if (p.na + p.nb).is_finite() && v.iter().all(|c| c.is_finite()) {
+        Ok((v, p))
+    } else {
+        let motion = Motion::Filippov {
+            surface,
+            alpha,
+            beta,
+            alpha_side,
+        };
+        Err(Error::NonFiniteField(at(t, &motion, x)))
+    }
 }
 
 /// The reset of the jump of `mode` on `surface` in `direction`, at `(t, x)`.
@@ -185,16 +233,16 @@ pub(crate) fn motion_eval<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let (v, point) = match motion {
-        Motion::Mode(m) => return Ok((mode_field(model, m, t, x, stats)?, None)),
+    match motion {
+        Motion::Mode(m) => Ok((mode_field(model, m, t, x, stats)?, None)),
         Motion::Filippov {
             surface,
             alpha,
             beta,
-            ..
+            alpha_side,
         } => {
-            let p = filippov_point(model, surface, alpha, beta, t, x, stats)?;
-            (p.velocity(), Some(p))
+            let (v, p) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
+            Ok((v, Some(p)))
         }
         Motion::Constrained {
             surface,
@@ -204,13 +252,12 @@ where
         } => {
             let f = mode_field(model, mode, t, x, stats)?;
             let v = constrained_velocity(model, mode, surface, direction_of(direction), t, x, &f)?;
-            (v, None)
+            if v.iter().all(|c| c.is_finite()) {
+                Ok((v, None))
+            } else {
+                Err(Error::NonFiniteField(at(t, &motion, x)))
+            }
         }
-    };
-    if v.iter().all(|c| c.is_finite()) {
-        Ok((v, point))
-    } else {
-        Err(Error::NonFiniteField(at(t, &motion, x)))
     }
 }
 
@@ -283,7 +330,7 @@ where
             beta,
             alpha_side,
         } => {
-            let p = filippov_point(model, surface, alpha, beta, t, x, stats)?;
+            let (_, p) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
             Ok(filippov_exits(alpha_side, &p))
         }
         Motion::Constrained {

@@ -67,8 +67,8 @@ fn reset_block(n: usize, items: &[ResetItem], targets: &[Option<usize>]) -> Toke
     }
 }
 
-fn field_arm(enum_name: &Ident, n: usize, def: &ModelDef, mode: &CheckedMode) -> TokenStream {
-    let name = &mode.def.name;
+/// The statements of a mode's body ending in the field value, `State::from([d0, d1, …])`.
+fn field_body(n: usize, def: &ModelDef, mode: &CheckedMode) -> TokenStream {
     let mut stmts = Vec::new();
     let mut deriv = mode.derivatives.iter();
     for item in &mode.def.body {
@@ -86,11 +86,107 @@ fn field_arm(enum_name: &Ident, n: usize, def: &ModelDef, mode: &CheckedMode) ->
     }
     let components = (0..def.states.len()).map(|i| format_ident!("__hybrid_d{}", i));
     quote! {
-        #enum_name::#name => {
-            #(#stmts)*
-            ::hybrid::State::<#n>::from([#(#components),*])
+        #(#stmts)*
+        ::hybrid::State::<#n>::from([#(#components),*])
+    }
+}
+
+fn field_arm(enum_name: &Ident, n: usize, def: &ModelDef, mode: &CheckedMode) -> TokenStream {
+    let name = &mode.def.name;
+    let body = field_body(n, def, mode);
+    quote! {
+        #enum_name::#name => { #body }
+    }
+}
+
+/// Whether region modes `a` and `b` can meet across surface `s`: `s` bounds both, on opposite
+/// sides, and no other surface bounds them on opposite sides.
+fn neighbours(a: &CheckedMode, b: &CheckedMode, s: usize) -> bool {
+    let side = |m: &CheckedMode, surface: usize| {
+        m.region
+            .iter()
+            .find(|(r, _)| *r == surface)
+            .map(|(_, pos)| *pos)
+    };
+    match (side(a, s), side(b, s)) {
+        (Some(pa), Some(pb)) if pa != pb => a
+            .region
+            .iter()
+            .all(|(r, pos)| *r == s || side(b, *r).is_none_or(|pb| pb == *pos)),
+        _ => false,
+    }
+}
+
+/// `Model::filippov_point`: one arm per surface and ordered pair of neighbouring region modes,
+/// with both fields and both rates in straight-line code so that what the fields share is
+/// computed once; other arguments take the generic path. `None` without region surfaces.
+fn filippov_fn(checked: &Checked, n: usize, rates: &[Option<TokenStream>]) -> Option<TokenStream> {
+    let def = checked.def;
+    let enum_name = mode_enum(def);
+    let s_count = def.surfaces.len();
+    let mut arms = Vec::new();
+    for (s, rate) in rates.iter().enumerate() {
+        let rate_of = |f: &Ident| match rate {
+            Some(d) => quote! { { let __f: &::hybrid::State<#n> = &#f; #d } },
+            None => quote! {
+                <Self as ::hybrid::Model<#n, #s_count>>::surface_rate(self, #s, t, __x, &#f)
+            },
+        };
+        for a in &checked.modes {
+            for b in &checked.modes {
+                if !neighbours(a, b, s) {
+                    continue;
+                }
+                let (an, bn) = (&a.def.name, &b.def.name);
+                let (fa, fb) = (format_ident!("__hybrid_fa"), format_ident!("__hybrid_fb"));
+                let (body_a, body_b) = (field_body(n, def, a), field_body(n, def, b));
+                let (na, nb) = (rate_of(&fa), rate_of(&fb));
+                arms.push(quote! {
+                    (#s, #enum_name::#an, #enum_name::#bn) => {
+                        let #fa: ::hybrid::State<#n> = { #body_a };
+                        let #fb: ::hybrid::State<#n> = { #body_b };
+                        ::hybrid::FilippovPoint { na: #na, nb: #nb, fa: #fa, fb: #fb }
+                    }
+                });
+            }
         }
     }
+    if arms.is_empty() {
+        return None;
+    }
+    let bind = bindings(def);
+    Some(quote! {
+        /// Both fields and rates of Filippov sliding, fused per pair of neighbouring modes.
+        #[inline]
+        #[allow(unused_variables, unused_parens, clippy::all)]
+        fn filippov_point(
+            &self,
+            __surface: usize,
+            __alpha: #enum_name,
+            __beta: #enum_name,
+            t: f64,
+            __x: &::hybrid::State<#n>,
+        ) -> ::hybrid::FilippovPoint<#n> {
+            #bind
+            match (__surface, __alpha, __beta) {
+                #(#arms)*
+                _ => {
+                    let fa = <Self as ::hybrid::Model<#n, #s_count>>::field(self, __alpha, t, __x);
+                    let fb = <Self as ::hybrid::Model<#n, #s_count>>::field(self, __beta, t, __x);
+                    ::hybrid::FilippovPoint {
+                        na: <Self as ::hybrid::Model<#n, #s_count>>::surface_rate(
+                            self, __surface, t, __x, &fa,
+                        ),
+                        nb: <Self as ::hybrid::Model<#n, #s_count>>::surface_rate(
+                            self, __surface, t, __x, &fb,
+                        ),
+                        fa,
+                        fb,
+                    }
+                }
+            }
+        }
+    })
 }
 
 fn direction_test(d: Dir) -> TokenStream {
@@ -442,18 +538,22 @@ pub fn expand(checked: &Checked) -> TokenStream {
         states: &states,
         params: &params,
     };
-    let rate_arms: Vec<TokenStream> = def
+    let rates: Vec<Option<TokenStream>> = def
         .surfaces
         .iter()
-        .enumerate()
-        .filter_map(|(i, s)| {
-            let d = match derivative(&s.expr, &names)? {
+        .map(|s| {
+            derivative(&s.expr, &names).map(|d| match d {
                 Deriv::Zero => quote! { 0.0 },
                 Deriv::Expr(d) => d,
-            };
-            Some(quote! { #i => #d, })
+            })
         })
         .collect();
+    let rate_arms: Vec<TokenStream> = rates
+        .iter()
+        .enumerate()
+        .filter_map(|(i, d)| d.as_ref().map(|d| quote! { #i => #d, }))
+        .collect();
+    let filippov = filippov_fn(checked, n, &rates);
     // Surfaces the macro cannot differentiate use the central difference; when it can
     // differentiate them all, the engine asks for nothing else (`surface < S`).
     let fallback = if rate_arms.len() == def.surfaces.len() {
@@ -561,6 +661,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
             }
 
             #surface_rate
+
+            #filippov
 
             #[inline]
             fn watch(&self, __mode: #enum_name, __surface: usize) -> ::hybrid::Watch {

@@ -62,6 +62,29 @@ fn reference_models_expand_to_valid_items() {
     }
 }
 
+/// `filippov_point` gets one fused arm per surface and ordered pair of region modes that meet
+/// across it, and no arm for modes that cannot meet there.
+#[test]
+fn fused_filippov_arms_cover_the_neighbouring_pairs() {
+    let text = pretty(RELAY).split_whitespace().collect::<String>();
+    let arm = |s: usize, a: &str, b: &str| format!("({s}usize,RelayMode::{a},RelayMode::{b})=>");
+    let mut expected = Vec::new();
+    for (s, a, b) in [(0, "A", "B"), (1, "A", "C"), (1, "B", "C")] {
+        expected.push(arm(s, a, b));
+        expected.push(arm(s, b, a));
+    }
+    for e in &expected {
+        assert!(text.contains(e.as_str()), "missing {e}");
+    }
+    for (s, a, b) in [(0, "A", "C"), (0, "B", "C"), (1, "A", "B"), (0, "A", "A")] {
+        assert!(
+            !text.contains(arm(s, a, b).as_str()),
+            "unexpected {}",
+            arm(s, a, b)
+        );
+    }
+}
+
 /// `hybrid-macros/snapshots/bouncing_ball.rs` holds the expansion of [`BALL`]: what a user's
 /// model becomes. Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p hybrid-macros`.
 #[test]

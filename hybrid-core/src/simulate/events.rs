@@ -3,11 +3,11 @@
 
 use super::{Engine, Watched};
 use crate::error::Error;
+use crate::model::FilippovPoint;
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
-    direction_of, exit_values, exits_at, filippov_point, gradient, motion_eval, rate, reset,
-    FilippovPoint,
+    direction_of, exit_values, exits_at, filippov_eval, gradient, motion_eval, rate, reset,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -267,7 +267,10 @@ where
                         Some(bracket.right)
                     }
                 }
-                (true, ..) => self.locate(w, h, 0.0, g0, g1, side, excursion)?,
+                (true, ..) if g1 * side <= 0.0 || excursion => {
+                    self.locate(w, h, 0.0, g0, g1, side, excursion)?
+                }
+                (true, ..) => None,
             };
             if let Some(theta) = theta {
                 if self.earlier(theta, w, earliest, h) {
@@ -299,7 +302,11 @@ where
                 }
                 self.t = t1;
                 self.x = x1;
-                if self.project(point)? {
+                let known = match (point, self.sliding_surface()) {
+                    (Some(p), Some(i)) => Some((h1[i], p)),
+                    _ => None,
+                };
+                if self.project(known)? {
                     self.refresh()?;
                 } else {
                     self.f = f1;
@@ -351,36 +358,46 @@ where
     /// step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed by the reset (`x ← R(t, x)`),
     /// which puts the state back on the constraint the reset enforces.
     ///
-    /// `point`, when given, is the Filippov point already evaluated at the current state. The
-    /// Newton step converges quadratically, so a second one is taken only if the first leaves
-    /// the correction above that threshold.
-    pub(super) fn project(&mut self, point: Option<FilippovPoint<N>>) -> Result<bool, Error> {
+    /// `known`, when given, is the surface value and the Filippov point already evaluated at the
+    /// current state. The Newton step converges quadratically, so a second one is taken only if
+    /// the first leaves the correction above that threshold.
+    pub(super) fn project(
+        &mut self,
+        known: Option<(f64, FilippovPoint<N>)>,
+    ) -> Result<bool, Error> {
         match self.motion {
             Motion::Mode(_) => Ok(false),
             Motion::Filippov {
                 surface,
                 alpha,
                 beta,
-                ..
+                alpha_side,
             } => {
-                let mut point = point;
+                let mut known = known;
                 let mut moved = false;
                 for _ in 0..2 {
-                    let hv = self.surface_here(surface)?;
+                    let (hv, point) = match known.take() {
+                        Some((hv, p)) => (hv, Some(p)),
+                        None => (self.surface_here(surface)?, None),
+                    };
                     if hv == 0.0 {
                         break;
                     }
-                    let p = match point.take() {
+                    let p = match point {
                         Some(p) => p,
-                        None => filippov_point(
-                            self.model,
-                            surface,
-                            alpha,
-                            beta,
-                            self.t,
-                            &self.x,
-                            &mut self.stats,
-                        )?,
+                        None => {
+                            filippov_eval(
+                                self.model,
+                                surface,
+                                alpha,
+                                beta,
+                                alpha_side,
+                                self.t,
+                                &self.x,
+                                &mut self.stats,
+                            )?
+                            .1
+                        }
                     };
                     let dx = (p.fa - p.fb) * (hv / (p.na - p.nb));
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);

@@ -19,7 +19,8 @@ use crate::error::Error;
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
-    at, curvature, exits_at, mode_field, motion_eval, motion_velocity, rate, rate_estimate,
+    at, curvature, exits_at, filippov_eval, mode_field, motion_eval, motion_velocity, rate,
+    rate_estimate,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
 use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
@@ -334,17 +335,41 @@ where
             // the end of the step (Dormand–Prince's last stage, RK4's f₁) it is the end point's.
             let mut last = None;
             self.dense_cache = None;
-            let attempt = self.stepper.attempt(
-                &mut |tt, xx: &State<N>| {
-                    let (v, point) = motion_eval(model, motion, tt, xx, stats)?;
-                    last = point;
-                    Ok(v)
-                },
-                t,
-                &x,
-                &f,
-                h_try,
-            )?;
+            // One closure per kind of motion, so that each stage runs the motion's own code
+            // (inlined into the stepper) without dispatching on the motion.
+            let attempt = match motion {
+                Motion::Mode(m) => self.stepper.attempt(
+                    &mut |tt, xx: &State<N>| mode_field(model, m, tt, xx, stats),
+                    t,
+                    &x,
+                    &f,
+                    h_try,
+                )?,
+                Motion::Filippov {
+                    surface,
+                    alpha,
+                    beta,
+                    alpha_side,
+                } => self.stepper.attempt(
+                    &mut |tt, xx: &State<N>| {
+                        let (v, point) =
+                            filippov_eval(model, surface, alpha, beta, alpha_side, tt, xx, stats)?;
+                        last = Some(point);
+                        Ok(v)
+                    },
+                    t,
+                    &x,
+                    &f,
+                    h_try,
+                )?,
+                Motion::Constrained { .. } => self.stepper.attempt(
+                    &mut |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats),
+                    t,
+                    &x,
+                    &f,
+                    h_try,
+                )?,
+            };
             if self.stepper.adaptive() {
                 if attempt.error.is_nan() || attempt.error > 1.0 {
                     self.stats.steps_rejected += 1;

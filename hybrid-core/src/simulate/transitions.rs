@@ -6,7 +6,7 @@ use super::Engine;
 use crate::error::Error;
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
-use crate::sliding::{filippov_point, flow, mode_field, motion_velocity, probe_step, rate};
+use crate::sliding::{filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate};
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{Event, EventKind, Motion, Termination};
 
@@ -71,7 +71,8 @@ where
             return Ok(());
         }
         if self.opt.sliding != SlidingMethod::Off {
-            let p = filippov_point(self.model, i, alpha, beta, self.t, &self.x, &mut self.stats)?;
+            let (t, x) = (self.t, self.x);
+            let p = filippov_point_checked(self.model, i, alpha, beta, t, &x, &mut self.stats)?;
             let s = d.sign();
             let beta_pushes_back = self
                 .contact(beta, i)?
