@@ -1,7 +1,8 @@
 //! Scaling of the cost:
 //!
 //! * with the horizon: the evaporator sliding for 10× longer (`t_end` 60 vs 600; sliding from
-//!   t ≈ 14.6 on, into its rest point on the surface), and the 1-D attracting surface
+//!   t ≈ 14.6 on, into its rest point on the surface) beside the reduced ODE on the surface over
+//!   the same sliding interval, and the 1-D attracting surface
 //!   (`x' = ∓1` towards `x = 0`, reached at t = 1) held for 10, 100 and 1000 time units;
 //! * with the number of switching surfaces: `K` independent sawtooth relays (`xᵢ' = cᵢ`, a
 //!   guard `xᵢ = 1` rising resets `xᵢ` to −1) for `K = 1 … 64`, `N = S = K`, over `t ∈ [0, 2]`;
@@ -15,7 +16,9 @@ mod models;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use hybrid::{simulate, Direction, Model, Options, State, Transition, Watch};
-use models::evaporator::{Evaporator, EvaporatorMode};
+use models::evaporator::{
+    Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
+};
 use std::hint::black_box;
 
 /// `K` sawtooth relays with rates `cᵢ = 1 + i/K`.
@@ -101,6 +104,32 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("engine", t_end), &t_end, |b, &t_end| {
             b.iter(|| simulate(black_box(&m), EvaporatorMode::Closed, 0.0, x0, t_end, &opts))
         });
+    }
+    // The limit: the reduced ODE on the surface from the start of sliding to the same ends.
+    let r = Reference::new(&m);
+    let reduced = EvaporatorOnSurface::default();
+    let p0 = EvaporatorOnSurface::state(r.p_slide);
+    for t_end in [60.0, 600.0] {
+        let run = |t_end| {
+            simulate(
+                black_box(&reduced),
+                EvaporatorOnSurfaceMode::Sliding,
+                r.t_slide,
+                p0,
+                t_end,
+                &opts,
+            )
+        };
+        let traj = run(t_end).unwrap();
+        println!(
+            "reduced ODE, t_end = {t_end}: {} steps, {} field evaluations",
+            traj.stats.steps_accepted, traj.stats.field_evaluations
+        );
+        g.bench_with_input(
+            BenchmarkId::new("reduced ODE", t_end),
+            &t_end,
+            |b, &t_end| b.iter(|| run(t_end)),
+        );
     }
     g.finish();
 

@@ -14,24 +14,10 @@ mod models;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use hybrid::{simulate, Motion, Options};
-use models::evaporator::{Evaporator, EvaporatorMode, Reference};
+use models::evaporator::{
+    Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
+};
 use std::hint::black_box;
-
-hybrid::model! {
-    /// The evaporator's sliding motion reduced to the surface `L = Lth`.
-    model EvaporatorOnSurface {
-        param rb: f64 = 1.0;
-        param rpipe: f64 = 0.5;
-        param inertia: f64 = 0.5;
-        param fin: f64 = 0.25;
-        param lth: f64 = 0.15;
-        state momentum;
-        mode Sliding {
-            d(momentum) = -rpipe / inertia * momentum
-                + inertia * (fin - lth / rb) * lth / momentum;
-        }
-    }
-}
 
 hybrid::model! {
     /// The 2-D Filippov system of `tests/common`: below `f = (2, 1 − x₁)`, above `(0, −1)`.

@@ -57,6 +57,24 @@ hybrid::model! {
     }
 }
 
+hybrid::model! {
+    /// The evaporator's sliding motion reduced to the surface `L = Lth` (constant inflow):
+    /// `p' = −(Rpipe/I) p + I (fin − Lth/Rb) Lth / p`, the limit the engine's sliding is
+    /// benchmarked against.
+    pub model EvaporatorOnSurface {
+        param rb: f64 = 1.0;
+        param rpipe: f64 = 0.5;
+        param inertia: f64 = 0.5;
+        param fin: f64 = 0.25;
+        param lth: f64 = 0.15;
+        state momentum;
+        mode Sliding {
+            d(momentum) = -rpipe / inertia * momentum
+                + inertia * (fin - lth / rb) * lth / momentum;
+        }
+    }
+}
+
 impl Evaporator {
     /// The inflow at time `t`.
     pub fn inflow(&self, t: f64) -> f64 {
