@@ -107,6 +107,18 @@ pub enum Error {
         /// Where.
         at: At,
     },
+    /// Sliding on the intersection of two surfaces cannot go on: the motion reached a third
+    /// region surface (sliding on three or more surfaces at once is not implemented), or the
+    /// bilinear sliding field ceased to exist inside Filippov's set.
+    #[error("sliding on the intersection of surfaces {} and {} cannot go on ({reason}) at {at}", surfaces[0], surfaces[1])]
+    IntersectionSliding {
+        /// The two surfaces slid along.
+        surfaces: [usize; 2],
+        /// What ended it.
+        reason: &'static str,
+        /// Where.
+        at: At,
+    },
     /// Writing CSV output failed.
     #[error("CSV output failed: {0}")]
     Csv(String),

@@ -25,7 +25,11 @@
 //! lasts while `f` keeps pressing into the guard.
 
 use crate::error::{At, Error};
+use crate::intersection::corner_point;
 use crate::model::{Direction, FilippovPoint, Model, State, Transition};
+
+/// Values of the exit functions of a sliding motion (at most four are in use).
+pub(crate) type Exits = [f64; 4];
 use crate::trajectory::{Motion, Stats};
 
 /// `At` for an error report.
@@ -244,6 +248,16 @@ where
             let (v, p) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
             Ok((v, Some(p)))
         }
+        Motion::Intersection {
+            surfaces, modes, ..
+        } => {
+            let v = corner_point(model, surfaces, modes, t, x, stats)?.velocity();
+            if v.iter().all(|c| c.is_finite()) {
+                Ok((v, None))
+            } else {
+                Err(Error::NonFiniteField(at(t, &motion, x)))
+            }
+        }
         Motion::Constrained {
             surface,
             mode,
@@ -275,10 +289,10 @@ where
     Ok(motion_eval(model, motion, t, x, stats)?.0)
 }
 
-/// The exit values `[−s fαn, s fβn]` of Filippov sliding from an evaluated point.
-pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovPoint<N>) -> [f64; 2] {
+/// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
+pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovPoint<N>) -> Exits {
     let s = f64::from(alpha_side);
-    [-s * p.na, s * p.nb]
+    [-s * p.na, s * p.nb, f64::INFINITY, f64::INFINITY]
 }
 
 /// Exit values of `motion` at `(t, x)`, from `point` when it was evaluated there.
@@ -289,7 +303,7 @@ pub(crate) fn exits_at<Md, const N: usize, const S: usize>(
     x: &State<N>,
     point: Option<&FilippovPoint<N>>,
     stats: &mut Stats,
-) -> Result<[f64; 2], Error>
+) -> Result<Exits, Error>
 where
     Md: Model<N, S>,
 {
@@ -308,9 +322,10 @@ pub(crate) fn direction_of(sign: i8) -> Direction {
     }
 }
 
-/// Exit functions of a sliding motion: each stays positive while the motion lasts.
-/// Filippov: `[−s fαn, s fβn]` (α, β press into the surface), `s` the sign of `h` on α's side.
-/// Constrained: `[d · dh/dt|f, +∞]` for a first-order contact, `[d · d²h/dt²|f, +∞]` for a
+/// Exit functions of a sliding motion: each stays positive while the motion lasts (unused
+/// ones are `+∞`). Filippov: `[−s fαn, s fβn]` (α, β press into the surface), `s` the sign of
+/// `h` on α's side. On an intersection: `[λ₀, 1 − λ₀, λ₁, 1 − λ₁]` (see [`crate::intersection`]).
+/// Constrained: `[d · dh/dt|f]` for a first-order contact, `[d · d²h/dt²|f]` for a
 /// second-order one (the field presses into the guard in its direction `d`).
 pub(crate) fn exit_values<Md, const N: usize, const S: usize>(
     model: &Md,
@@ -318,12 +333,15 @@ pub(crate) fn exit_values<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
-) -> Result<[f64; 2], Error>
+) -> Result<Exits, Error>
 where
     Md: Model<N, S>,
 {
     match motion {
-        Motion::Mode(_) => Ok([f64::INFINITY; 2]),
+        Motion::Mode(_) => Ok([f64::INFINITY; 4]),
+        Motion::Intersection {
+            surfaces, modes, ..
+        } => Ok(corner_point(model, surfaces, modes, t, x, stats)?.exits()),
         Motion::Filippov {
             surface,
             alpha,
@@ -345,7 +363,12 @@ where
                 let f = mode_field(model, mode, t, x, stats)?;
                 rate(model, mode, surface, t, x, &f, stats)?
             };
-            Ok([f64::from(direction) * r, f64::INFINITY])
+            Ok([
+                f64::from(direction) * r,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+            ])
         }
     }
 }

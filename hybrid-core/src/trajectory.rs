@@ -23,6 +23,19 @@ pub enum Motion<M> {
         /// Sign of `h` in `alpha`'s region.
         alpha_side: i8,
     },
+    /// Filippov sliding on the intersection of two region surfaces (codimension 2), with the
+    /// bilinear combination `v = Σ_c w_c(λ) f_c` of the four region modes around it that is
+    /// tangent to both surfaces (Dieci and Lopez; see the crate docs).
+    Intersection {
+        /// The two surfaces, lower index first.
+        surfaces: [usize; 2],
+        /// The region modes around the intersection: `modes[c₀ + 2c₁]` lies on the positive
+        /// side of `surfaces[j]` where `cⱼ = 1`.
+        modes: [M; 4],
+        /// Index into `modes` of the mode the motion was entered from, whose watch filters
+        /// apply to the other surfaces.
+        entered: u8,
+    },
     /// Sliding after a jump: the field of `mode` would cross the guard `surface` at once and
     /// the reset maps the state to itself, so the state moves with the flow-then-reset limit
     /// `v = ∂R/∂t + DR · f_mode` (a constrained motion such as a follower riding its cam).
@@ -47,15 +60,26 @@ impl<M: Copy> Motion<M> {
         match *self {
             Motion::Mode(m) => m,
             Motion::Filippov { alpha, .. } => alpha,
+            Motion::Intersection { modes, entered, .. } => modes[usize::from(entered)],
             Motion::Constrained { mode, .. } => mode,
         }
     }
 
-    /// The surface a sliding motion slides along (`None` for a mode's field).
+    /// The surface a sliding motion slides along (`None` for a mode's field); on an
+    /// intersection, the lower-indexed of its two surfaces.
     pub fn sliding_surface(&self) -> Option<usize> {
         match *self {
             Motion::Mode(_) => None,
+            Motion::Intersection { surfaces, .. } => Some(surfaces[0]),
             Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => Some(surface),
+        }
+    }
+
+    /// Whether the motion slides along surface `i`.
+    pub fn slides_on(&self, i: usize) -> bool {
+        match *self {
+            Motion::Intersection { surfaces, .. } => surfaces.contains(&i),
+            _ => self.sliding_surface() == Some(i),
         }
     }
 
@@ -75,6 +99,13 @@ impl<M: Debug> Display for Motion<M> {
                 beta,
                 ..
             } => write!(f, "sliding({alpha:?}|{beta:?} on {surface})"),
+            Motion::Intersection {
+                surfaces, modes, ..
+            } => write!(
+                f,
+                "sliding({:?}|{:?}|{:?}|{:?} on {}&{})",
+                modes[0], modes[1], modes[2], modes[3], surfaces[0], surfaces[1]
+            ),
             Motion::Constrained { surface, mode, .. } => {
                 write!(f, "constrained({mode:?} on {surface})")
             }

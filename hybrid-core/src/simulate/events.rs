@@ -3,6 +3,7 @@
 
 use super::{Engine, Watched};
 use crate::error::Error;
+use crate::intersection::corner_point;
 use crate::model::FilippovPoint;
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
@@ -201,7 +202,7 @@ where
             .map(Watched::Surface)
             .into_iter()
             .chain((0..S).filter(|&i| Some(i) != first).map(Watched::Surface))
-            .chain((0..2).map(Watched::Exit));
+            .chain((0..4).map(Watched::Exit));
         for w in candidates {
             let (g0, g1, side, excursion, dir) = match w {
                 Watched::Surface(i) => {
@@ -409,6 +410,30 @@ where
                 }
                 Ok(moved)
             }
+            Motion::Intersection {
+                surfaces, modes, ..
+            } => {
+                let mut moved = false;
+                for _ in 0..2 {
+                    let h = [
+                        self.surface_here(surfaces[0])?,
+                        self.surface_here(surfaces[1])?,
+                    ];
+                    if h == [0.0; 2] {
+                        break;
+                    }
+                    let (t, x) = (self.t, self.x);
+                    let c = corner_point(self.model, surfaces, modes, t, &x, &mut self.stats)?;
+                    let Some(dx) = c.correction(h) else { break };
+                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
+                        break;
+                    }
+                    self.x += dx;
+                    moved = true;
+                }
+                Ok(moved)
+            }
             Motion::Constrained {
                 surface,
                 mode,
@@ -443,6 +468,26 @@ where
         let before = self.motion;
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
+            Motion::Intersection {
+                surfaces, modes, ..
+            } => {
+                // λⱼ reached 0 (even k) or 1 (odd k): the state leaves surface j to that side
+                // and slides on the other surface between the two modes on that side.
+                let (j, side) = (k / 2, k % 2);
+                let pick = |other: usize| {
+                    let bit = |surface: usize, b: usize| if surface == 0 { b } else { 2 * b };
+                    modes[bit(j, side) + bit(1 - j, other)]
+                };
+                self.motion = Motion::Filippov {
+                    surface: surfaces[1 - j],
+                    alpha: pick(0),
+                    beta: pick(1),
+                    alpha_side: -1,
+                };
+                self.sides[surfaces[j]] = if side == 1 { 1 } else { -1 };
+                self.sides[surfaces[1 - j]] = -1;
+                return self.log(surfaces[j], EventKind::SlidingEnd, before);
+            }
             Motion::Filippov {
                 surface,
                 alpha,

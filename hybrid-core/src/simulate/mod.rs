@@ -20,7 +20,7 @@ use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
     at, curvature, exits_at, filippov_eval, mode_field, motion_eval, motion_velocity, rate,
-    rate_estimate,
+    rate_estimate, Exits,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
 use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
@@ -146,7 +146,7 @@ impl Controller {
 enum Watched {
     /// Switching function `i`.
     Surface(usize),
-    /// Exit function `k` (0 or 1) of the sliding motion.
+    /// Exit function `k` (0 to 3) of the sliding motion.
     Exit(usize),
 }
 
@@ -170,7 +170,7 @@ where
     /// Rates of watched switching functions at `(t, x)` (0 for unwatched ones).
     rates: [f64; S],
     /// Exit-function values of the sliding motion at `(t, x)`.
-    exits: [f64; 2],
+    exits: Exits,
     stats: Stats,
     steps: Vec<Sample<Md::Mode, N>>,
     outputs: Vec<Sample<Md::Mode, N>>,
@@ -214,7 +214,7 @@ where
             sides: [0; S],
             hs: [0.0; S],
             rates: [0.0; S],
-            exits: [f64::INFINITY; 2],
+            exits: [f64::INFINITY; 4],
             stats: Stats::default(),
             steps: Vec::new(),
             outputs: Vec::new(),
@@ -257,7 +257,7 @@ where
 
     /// Whether surface `i` is watched for crossings in the current motion.
     fn watch(&self, i: usize) -> Watch {
-        if self.sliding_surface() == Some(i) {
+        if self.motion.slides_on(i) {
             Watch::Ignore
         } else {
             self.model.watch(self.motion.base_mode(), i)
@@ -362,7 +362,7 @@ where
                     &f,
                     h_try,
                 )?,
-                Motion::Constrained { .. } => self.stepper.attempt(
+                Motion::Constrained { .. } | Motion::Intersection { .. } => self.stepper.attempt(
                     &mut |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats),
                     t,
                     &x,

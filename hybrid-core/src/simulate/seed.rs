@@ -55,6 +55,14 @@ where
                     Ok(pa + (pb - pa) * (0.5 * (lo + hi)))
                 }
             }
+            Motion::Intersection { surfaces, .. } => {
+                // Not entered with this method (see `Engine::cross`).
+                return Err(Error::IntersectionSliding {
+                    surfaces,
+                    reason: "the seed's algorithm slides on one surface at a time",
+                    at: self.here(),
+                });
+            }
             Motion::Constrained {
                 surface,
                 mode,

@@ -4,6 +4,7 @@
 
 use super::Engine;
 use crate::error::Error;
+use crate::intersection::corner_point;
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
 use crate::sliding::{filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate};
@@ -23,6 +24,30 @@ where
             self.sides[i] = d.sign() as i8;
             return Ok(());
         }
+        if let Transition::Switch(next) = transition {
+            let motion = self.motion;
+            match motion {
+                Motion::Filippov {
+                    surface,
+                    alpha,
+                    beta,
+                    alpha_side,
+                } if self.opt.sliding == SlidingMethod::Filippov
+                    && next != alpha
+                    && self.enter_intersection(i, d, surface, [alpha, beta], alpha_side)? =>
+                {
+                    return Ok(());
+                }
+                Motion::Intersection { surfaces, .. } => {
+                    return Err(Error::IntersectionSliding {
+                        surfaces,
+                        reason: "a third region surface is reached",
+                        at: self.here(),
+                    })
+                }
+                _ => {}
+            }
+        }
         if self.motion.is_sliding() {
             if let Transition::Jump { mode, state } = transition {
                 if mode == m && self.is_fixed_point(&state) {
@@ -41,6 +66,87 @@ where
             Transition::Switch(beta) => self.region(i, d, m, beta),
             Transition::Jump { mode, state } => self.jump(i, d, m, mode, state),
         }
+    }
+
+    /// Sliding on surface `s` between `alpha` (on the `alpha_side` of `s`) and `beta`, the state
+    /// reaches region surface `j` in direction `d` (`modes = [alpha, beta]`). The state is trapped on the intersection when on the
+    /// far side of `j` both modes press into `s` too and their sliding motion on `s` returns
+    /// to `j`; it then slides on the intersection with the bilinear field, provided its
+    /// weights `λ` lie in the unit square (within `1e-9`). Returns whether it does.
+    fn enter_intersection(
+        &mut self,
+        j: usize,
+        d: Direction,
+        s: usize,
+        modes: [Md::Mode; 2],
+        alpha_side: i8,
+    ) -> Result<bool, Error> {
+        let [alpha, beta] = modes;
+        let (t, x) = (self.t, self.x);
+        // The modes across `j`, asked at points just off `s` on each mode's own side (back
+        // along its field, which presses into `s`): on `s` itself a model that finds regions
+        // by the signs of the other surfaces could answer for either side.
+        let mut across = |m: Md::Mode| -> Result<Option<Md::Mode>, Error> {
+            let f = mode_field(self.model, m, t, &x, &mut self.stats)?;
+            let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+            Ok(match self.model.transition(m, j, d, t, &(x - f * tau)) {
+                Transition::Switch(next) if next != m => Some(next),
+                _ => None,
+            })
+        };
+        let (Some(alpha2), Some(beta2)) = (across(alpha)?, across(beta)?) else {
+            return Ok(false);
+        };
+        let far = filippov_point_checked(self.model, s, alpha2, beta2, t, &x, &mut self.stats)?;
+        let side = f64::from(alpha_side);
+        if !(far.na * side < 0.0 && far.nb * side > 0.0) {
+            return Ok(false);
+        }
+        let returns = rate(
+            self.model,
+            alpha2,
+            j,
+            t,
+            &x,
+            &far.velocity(),
+            &mut self.stats,
+        )?;
+        if returns * d.sign() >= 0.0 {
+            return Ok(false);
+        }
+        // Corner c = c₀ + 2c₁ of the surfaces in index order; cₖ = 1 on the positive side.
+        let surfaces = if s < j { [s, j] } else { [j, s] };
+        let corner = |on_s_positive: bool, on_j_positive: bool| {
+            let (b_s, b_j) = (usize::from(on_s_positive), usize::from(on_j_positive));
+            if s < j {
+                b_s + 2 * b_j
+            } else {
+                b_j + 2 * b_s
+            }
+        };
+        let (a_pos, j_pos) = (alpha_side > 0, d == Direction::Rising);
+        let mut around = [alpha; 4];
+        around[corner(a_pos, !j_pos)] = alpha;
+        around[corner(!a_pos, !j_pos)] = beta;
+        around[corner(a_pos, j_pos)] = alpha2;
+        around[corner(!a_pos, j_pos)] = beta2;
+        let point = corner_point(self.model, surfaces, around, t, &x, &mut self.stats)?;
+        let inside = point
+            .weights()
+            .is_some_and(|l| l.iter().all(|&v| (-1e-9..=1.0 + 1e-9).contains(&v)));
+        if !inside {
+            return Ok(false);
+        }
+        let before = self.motion;
+        self.motion = Motion::Intersection {
+            surfaces,
+            modes: around,
+            entered: corner(a_pos, !j_pos) as u8,
+        };
+        self.sides[j] = d.sign() as i8;
+        let _ = self.project(None)?;
+        self.log(j, EventKind::SlidingStart, before)?;
+        Ok(true)
     }
 
     /// Whether a reset to `state` leaves the current state unchanged within a hundredth of the
@@ -305,7 +411,7 @@ where
         let mut velocity: Option<State<N>> = None;
         while i < S && self.termination == Termination::Completed {
             let hv = self.surface_here(i)?;
-            if self.sliding_surface() == Some(i) {
+            if self.motion.slides_on(i) {
                 i += 1;
                 continue;
             }

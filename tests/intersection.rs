@@ -1,0 +1,342 @@
+//! Filippov sliding on the intersection of two region surfaces: two relays, each pushing its
+//! own coordinate onto its surface, with an extra coordinate `z` whose rate `cₖ` in each of the
+//! four modes reveals the weights of the sliding field (`z' = Σ w_c cₖ`).
+//!
+//! Relay `x` pushes with `∓1 + a + ramp·t ± k` (the last sign that of `y`), relay `y` with
+//! `∓1 + b ± m` (the last sign that of `x`): `k = m = 0` decouples them, and then the bilinear
+//! field of the engine is each relay's own Filippov sliding, `λ₀ = (1 + a + ramp·t)/2`,
+//! `λ₁ = (1 + b)/2` (weights of the positive sides).
+
+use hybrid::{
+    simulate, Direction, Error, EventKind, Model, Motion, Options, State, Transition, Watch,
+};
+
+hybrid::model! {
+    /// Two relays and a witness coordinate.
+    model Relays {
+        param a: f64 = 0.5;
+        param b: f64 = -0.3;
+        param ramp: f64 = 0.0;
+        param k: f64 = 0.0;
+        param m: f64 = 0.0;
+        param c0: f64 = 1.0;
+        param c1: f64 = 2.0;
+        param c2: f64 = 3.0;
+        param c3: f64 = 5.0;
+        state x, y, z;
+        surface sx = x;
+        surface sy = y;
+        mode NN where sx < 0, sy < 0 {
+            d(x) = 1.0 + a + ramp * t - k; d(y) = 1.0 + b - m; d(z) = c0;
+        }
+        mode PN where sx > 0, sy < 0 {
+            d(x) = -1.0 + a + ramp * t - k; d(y) = 1.0 + b + m; d(z) = c1;
+        }
+        mode NP where sx < 0, sy > 0 {
+            d(x) = 1.0 + a + ramp * t + k; d(y) = -1.0 + b - m; d(z) = c2;
+        }
+        mode PP where sx > 0, sy > 0 {
+            d(x) = -1.0 + a + ramp * t + k; d(y) = -1.0 + b + m; d(z) = c3;
+        }
+    }
+}
+
+fn tight() -> Options {
+    Options {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..Options::default()
+    }
+}
+
+/// `z'` for the bilinear weights `λ` (positive sides of `x` and `y`).
+fn witness_rate(r: &Relays, l: [f64; 2]) -> f64 {
+    (1.0 - l[1]) * ((1.0 - l[0]) * r.c0 + l[0] * r.c1) + l[1] * ((1.0 - l[0]) * r.c2 + l[0] * r.c3)
+}
+
+#[test]
+fn decoupled_relays_slide_on_the_intersection_with_each_relays_own_weights() {
+    let r = Relays::default();
+    let t_end = 10.0;
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(1.0, 2.0, 0.0),
+        t_end,
+        &tight(),
+    )
+    .unwrap();
+    // y reaches its surface first (y' = −1.3 from 2), then x (x' = −0.5 from 1) at t = 2.
+    let t_y = 2.0 / 1.3;
+    let kinds: Vec<_> = traj.events.iter().map(|e| (e.kind, e.t)).collect();
+    assert_eq!(traj.events.len(), 2, "{kinds:?}");
+    assert_eq!(traj.events[0].kind, EventKind::SlidingStart);
+    assert!((traj.events[0].t - t_y).abs() < 1e-9, "{kinds:?}");
+    assert_eq!(traj.events[1].kind, EventKind::SlidingStart);
+    assert!((traj.events[1].t - 2.0).abs() < 1e-9, "{kinds:?}");
+    assert!(matches!(
+        traj.last.motion,
+        Motion::Intersection {
+            surfaces: [0, 1],
+            modes: [
+                RelaysMode::NN,
+                RelaysMode::PN,
+                RelaysMode::NP,
+                RelaysMode::PP
+            ],
+            ..
+        }
+    ));
+    // Held on both surfaces by the projection.
+    assert!(
+        traj.last.x[0].abs() < 1e-12 && traj.last.x[1].abs() < 1e-12,
+        "{}",
+        traj.last.x
+    );
+    // z: c₃ = 5 in PP; on y alone between PP (y' = −1.3) and PN (y' = 0.7) the weight of PP is
+    // 0.35; on both, λ = (0.75, 0.35).
+    let on_y = 0.35 * r.c3 + 0.65 * r.c1;
+    let z = r.c3 * t_y + on_y * (2.0 - t_y) + witness_rate(&r, [0.75, 0.35]) * (t_end - 2.0);
+    assert!(
+        (traj.last.x[2] - z).abs() < 1e-8 * z,
+        "{} vs {z}",
+        traj.last.x[2]
+    );
+}
+
+#[test]
+fn sliding_on_the_intersection_takes_large_steps() {
+    let r = Relays::default();
+    for t_end in [10.0, 1e3, 1e6] {
+        let traj = simulate(
+            &r,
+            RelaysMode::PP,
+            0.0,
+            Relays::state(1.0, 2.0, 0.0),
+            t_end,
+            &tight(),
+        )
+        .unwrap();
+        assert_eq!(traj.events.len(), 2);
+        assert!(traj.stats.steps_accepted < 60, "{t_end}: {:?}", traj.stats);
+    }
+}
+
+/// Newton's method on the two bilinear tangency conditions, from the centre of the square:
+/// an independent solution of what the engine solves as a quadratic.
+fn newton_weights(n: [[f64; 4]; 2]) -> [f64; 2] {
+    let g = |n: [f64; 4], l: [f64; 2]| {
+        (1.0 - l[1]) * ((1.0 - l[0]) * n[0] + l[0] * n[1])
+            + l[1] * ((1.0 - l[0]) * n[2] + l[0] * n[3])
+    };
+    let grad = |n: [f64; 4], l: [f64; 2]| {
+        [
+            (1.0 - l[1]) * (n[1] - n[0]) + l[1] * (n[3] - n[2]),
+            ((1.0 - l[0]) * n[2] + l[0] * n[3]) - ((1.0 - l[0]) * n[0] + l[0] * n[1]),
+        ]
+    };
+    let mut l = [0.5, 0.5];
+    for _ in 0..50 {
+        let (g0, g1) = (g(n[0], l), g(n[1], l));
+        let (j0, j1) = (grad(n[0], l), grad(n[1], l));
+        let det = j0[0] * j1[1] - j0[1] * j1[0];
+        l[0] -= (j1[1] * g0 - j0[1] * g1) / det;
+        l[1] -= (-j1[0] * g0 + j0[0] * g1) / det;
+    }
+    l
+}
+
+#[test]
+fn coupled_relays_slide_with_the_weights_that_make_both_rates_vanish() {
+    let r = Relays {
+        k: 0.2,
+        m: 0.3,
+        ..Relays::default()
+    };
+    let t_end = 6.0;
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(1.0, 2.0, 0.0),
+        t_end,
+        &tight(),
+    )
+    .unwrap();
+    let start = traj
+        .events
+        .iter()
+        .find(|e| matches!(e.after, Motion::Intersection { .. }))
+        .expect("sliding on the intersection");
+    // Normal components in the corners NN, PN, NP, PP.
+    let rates = |mode| {
+        let f = r.field(mode, 0.0, &State::<3>::zeros());
+        (f[0], f[1])
+    };
+    let corners = Relays::MODES.map(rates);
+    let n = [corners.map(|c| c.0), corners.map(|c| c.1)];
+    let l = newton_weights(n);
+    assert!(l.iter().all(|v| (0.0..=1.0).contains(v)), "{l:?}");
+    // The witness grows at the bilinear rate from the start of sliding on the intersection.
+    let rate = witness_rate(&r, l);
+    let z = start.x[2] + rate * (t_end - start.t);
+    assert!(
+        (traj.last.x[2] - z).abs() < 1e-8 * z,
+        "{} vs {z}",
+        traj.last.x[2]
+    );
+    assert!(traj.last.x[0].abs() < 1e-12 && traj.last.x[1].abs() < 1e-12);
+}
+
+#[test]
+fn intersection_sliding_ends_when_a_weight_reaches_one() {
+    // x' = ∓1 + t/4: λ₀ = (1 + t/4)/2 reaches 1 at t = 4, after which x leaves to x > 0 with
+    // x' = −1 + t/4 while y keeps sliding: x(t) = −(t − 4) + (t² − 16)/8.
+    let r = Relays {
+        a: 0.0,
+        ramp: 0.25,
+        ..Relays::default()
+    };
+    let t_end = 6.0;
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(1.0, 2.0, 0.0),
+        t_end,
+        &tight(),
+    )
+    .unwrap();
+    let end = traj
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::SlidingEnd)
+        .expect("the end of sliding on the intersection");
+    assert!(matches!(end.before, Motion::Intersection { .. }));
+    assert!((end.t - 4.0).abs() < 1e-8, "{}", end.t);
+    assert_eq!(end.surface, 0);
+    assert!(matches!(
+        traj.last.motion,
+        Motion::Filippov {
+            surface: 1,
+            alpha: RelaysMode::PN,
+            beta: RelaysMode::PP,
+            ..
+        }
+    ));
+    let x = -(t_end - 4.0) + (t_end * t_end - 16.0) / 8.0;
+    assert!(
+        (traj.last.x[0] - x).abs() < 1e-8,
+        "{} vs {x}",
+        traj.last.x[0]
+    );
+    assert!(traj.last.x[1].abs() < 1e-12);
+}
+
+/// Three relays with a bitmask mode (bit `i` set: `xᵢ > 0`): `xᵢ' = −sign(xᵢ) + dᵢ`.
+struct ThreeRelays {
+    drift: [f64; 3],
+}
+
+impl Model<3, 3> for ThreeRelays {
+    type Mode = u8;
+    fn field(&self, mode: u8, _t: f64, _x: &State<3>) -> State<3> {
+        State::<3>::from_fn(|i, _| {
+            let sign = if mode & (1 << i) != 0 { 1.0 } else { -1.0 };
+            -sign + self.drift[i]
+        })
+    }
+    fn surface(&self, i: usize, _t: f64, x: &State<3>) -> f64 {
+        x[i]
+    }
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<3>, f: &State<3>) -> f64 {
+        f[i]
+    }
+    fn watch(&self, _mode: u8, _i: usize) -> Watch {
+        Watch::Either
+    }
+    fn transition(
+        &self,
+        mode: u8,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        _x: &State<3>,
+    ) -> Transition<u8, 3> {
+        match d {
+            Direction::Rising => Transition::Switch(mode | (1 << i)),
+            Direction::Falling => Transition::Switch(mode & !(1 << i)),
+        }
+    }
+}
+
+#[test]
+fn a_third_surface_reached_while_sliding_on_two_is_an_error() {
+    let m = ThreeRelays {
+        drift: [0.5, -0.3, 0.2],
+    };
+    // x₀ at t = 2, x₁ at 2/1.3, x₂ at 3/0.8 = 3.75, where the engine stops.
+    let x0 = State::<3>::from([1.0, 2.0, 3.0]);
+    let err = simulate(&m, 0b111, 0.0, x0, 10.0, &tight()).unwrap_err();
+    match err {
+        Error::IntersectionSliding { surfaces, at, .. } => {
+            assert_eq!(surfaces, [0, 1]);
+            assert!((at.t - 3.75).abs() < 1e-8, "{at}");
+        }
+        e => panic!("{e}"),
+    }
+}
+
+#[test]
+fn hand_written_bitmask_modes_slide_on_two_surfaces() {
+    // The same engine path for a model that names its modes by bitmask: two relays of three
+    // slide together; the third (x₂' = 1.2 from x₂ = −3) does not reach its surface by t = 2.4.
+    let m = ThreeRelays {
+        drift: [0.5, -0.3, 0.2],
+    };
+    let x0 = State::<3>::from([1.0, 2.0, -3.0]);
+    let traj = simulate(&m, 0b011, 0.0, x0, 2.4, &tight()).unwrap();
+    assert!(matches!(
+        traj.last.motion,
+        Motion::Intersection {
+            surfaces: [0, 1],
+            modes: [0b000, 0b001, 0b010, 0b011],
+            ..
+        }
+    ));
+    assert!((traj.last.x[2] - (-3.0 + 1.2 * 2.4)).abs() < 1e-10);
+}
+
+#[test]
+fn both_surfaces_reached_at_the_same_instant() {
+    // x' = y' = −1 from (1, 1): both relays arrive at t = 1; the engine takes one surface,
+    // then the other at the same instant, and slides on the intersection.
+    let r = Relays {
+        a: 0.0,
+        b: 0.0,
+        ..Relays::default()
+    };
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(1.0, 1.0, 0.0),
+        3.0,
+        &tight(),
+    )
+    .unwrap();
+    assert!(
+        traj.events.iter().all(|e| (e.t - 1.0).abs() < 1e-9),
+        "{:?}",
+        traj.events
+    );
+    assert!(matches!(traj.last.motion, Motion::Intersection { .. }));
+    // λ = (1/2, 1/2): z' = (c₀ + c₁ + c₂ + c₃)/4 = 2.75 after t = 1.
+    let z = r.c3 + 2.75 * 2.0;
+    assert!(
+        (traj.last.x[2] - z).abs() < 1e-8 * z,
+        "{} vs {z}",
+        traj.last.x[2]
+    );
+}
