@@ -340,3 +340,50 @@ fn both_surfaces_reached_at_the_same_instant() {
         traj.last.x[2]
     );
 }
+
+#[test]
+fn crossing_a_second_surface_while_sliding_on_the_first() {
+    // y' = −3 above its surface and −1 below (b = −2): y crosses at t = 8/3 while x slides
+    // (from t = 2). The sliding on x goes on below y with the weights of the modes there.
+    let r = Relays {
+        b: -2.0,
+        ..Relays::default()
+    };
+    let t_end = 4.0;
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(1.0, 8.0, 0.0),
+        t_end,
+        &tight(),
+    )
+    .unwrap();
+    assert!(
+        matches!(traj.last.motion, Motion::Filippov { surface: 0, .. }),
+        "{:?}",
+        traj.events
+    );
+    assert!(
+        traj.events
+            .iter()
+            .all(|e| !matches!(e.after, Motion::Intersection { .. })),
+        "{:?}",
+        traj.events
+    );
+    let t_cross = 8.0 / 3.0;
+    assert!(traj.last.x[0].abs() < 1e-12);
+    assert!(
+        (traj.last.x[1] - (-(t_end - t_cross))).abs() < 1e-9,
+        "{}",
+        traj.last.x[1]
+    );
+    // z: 5 in PP up to t = 2, then 0.25 c₂ + 0.75 c₃ = 4.5 above y, 0.25 c₀ + 0.75 c₁ = 1.75
+    // below.
+    let z = 5.0 * 2.0 + 4.5 * (t_cross - 2.0) + 1.75 * (t_end - t_cross);
+    assert!(
+        (traj.last.x[2] - z).abs() < 1e-8 * z,
+        "{} vs {z}",
+        traj.last.x[2]
+    );
+}

@@ -192,6 +192,11 @@ pub trait Model<const N: usize, const S: usize> {
     /// What a crossing of surface `i` in direction `direction` at `(t, x)` does in `mode`.
     /// Called only for crossings that [`Model::watch`] admits, and, while the engine follows a
     /// sliding motion after a jump, at states near the point of contact (see the crate docs).
+    ///
+    /// For a region switch, the mode entered should be found from `mode`'s own sides of the
+    /// other surfaces that bound its region, not from their signs at `x`: the state may sit
+    /// exactly on one of them (sliding along it) where its sign says nothing. The `model!`
+    /// macro does so.
     fn transition(
         &self,
         mode: Self::Mode,

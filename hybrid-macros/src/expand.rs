@@ -229,7 +229,7 @@ fn transition_arm(
             arms.push(quote! { #s => { #(#tries)* ::hybrid::Transition::None } });
         } else if mode.region.iter().any(|(r, _)| *r == s) {
             arms.push(quote! {
-                #s => match self.region_after(t, __x, #s, __direction) {
+                #s => match self.region_after(t, __x, __mode, #s, __direction) {
                     ::core::option::Option::Some(next) if next != __mode => {
                         ::hybrid::Transition::Switch(next)
                     }
@@ -331,6 +331,18 @@ fn region_fns(checked: &Checked, n: usize) -> TokenStream {
             }
         });
     let tests: Vec<_> = tests.collect();
+    let own_sides = checked
+        .modes
+        .iter()
+        .filter(|m| !m.region.is_empty())
+        .map(|m| {
+            let name = &m.def.name;
+            let sets = m
+                .region
+                .iter()
+                .map(|(s, pos)| quote! { positive[#s] = #pos; });
+            quote! { #enum_name::#name => { #(#sets)* } }
+        });
     let region_surfaces: Vec<usize> = (0..s_count)
         .filter(|s| {
             checked
@@ -346,31 +358,38 @@ fn region_fns(checked: &Checked, n: usize) -> TokenStream {
             self.region_with(t, x, ::core::option::Option::None)
         }
 
-        /// The region mode entered when surface `flipped` is crossed in `direction` at
-        /// `(t, x)`.
+        /// The region mode entered from `mode` when surface `flipped` is crossed in `direction`
+        /// at `(t, x)`: the surfaces that bound `mode`'s region keep the sides `mode` gives
+        /// them (the state may sit exactly on one of them, sliding along it), the others their
+        /// signs at `(t, x)`.
         fn region_after(
             &self,
             t: f64,
             x: &::hybrid::State<#n>,
+            mode: #enum_name,
             flipped: usize,
             direction: ::hybrid::Direction,
         ) -> ::core::option::Option<#enum_name> {
-            self.region_with(t, x, ::core::option::Option::Some((flipped, direction)))
+            self.region_with(t, x, ::core::option::Option::Some((mode, flipped, direction)))
         }
 
-        #[allow(unused_mut, unused_variables)]
+        #[allow(unused_mut, unused_variables, unreachable_patterns)]
         fn region_with(
             &self,
             t: f64,
             x: &::hybrid::State<#n>,
-            flipped: ::core::option::Option<(usize, ::hybrid::Direction)>,
+            from: ::core::option::Option<(#enum_name, usize, ::hybrid::Direction)>,
         ) -> ::core::option::Option<#enum_name> {
             let mut positive = [false; #s_count];
             #(
                 positive[#region_surfaces] =
                     <Self as ::hybrid::Model<#n, #s_count>>::surface(self, #region_surfaces, t, x) >= 0.0;
             )*
-            if let ::core::option::Option::Some((s, d)) = flipped {
+            if let ::core::option::Option::Some((mode, s, d)) = from {
+                match mode {
+                    #(#own_sides)*
+                    _ => {}
+                }
                 positive[s] = d == ::hybrid::Direction::Rising;
             }
             #(#tests)*

@@ -58,6 +58,11 @@ where
             }
             let before = self.motion;
             let surface = self.sliding_surface().unwrap_or(i);
+            if let Motion::Filippov { alpha_side, .. } = before {
+                // Back in α, on α's side of the surface it slid along (on it, in fact):
+                // `settle` decides with the next field whether it crosses or slides again.
+                self.sides[surface] = alpha_side;
+            }
             self.motion = Motion::Mode(m);
             self.log(surface, EventKind::SlidingEnd, before)?;
         }
