@@ -7,6 +7,10 @@
 //! * the 2-D closed-form Filippov system of the tests: sliding from `(0, 0)` at `t = 1` to
 //!   `t = 1.7` (exit at 1.75), vs `x₁' = 2/(2 − x₁)`.
 //!
+//! A third variant of each, the sliding field written out by hand as one smooth mode in the
+//! model's own coordinates, separates the cost of the extra dimension from that of the sliding
+//! machinery.
+//!
 //! `cargo bench --bench sliding_cost`; ratios in BENCHMARKS.md.
 
 #[path = "../examples/models/mod.rs"]
@@ -15,7 +19,8 @@ mod models;
 use criterion::{criterion_group, criterion_main, Criterion};
 use hybrid::{simulate, Motion, Options};
 use models::evaporator::{
-    Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
+    Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode,
+    EvaporatorSlidingField, EvaporatorSlidingFieldMode, Reference,
 };
 use std::hint::black_box;
 
@@ -26,6 +31,14 @@ hybrid::model! {
         surface s = x2;
         mode Below where s < 0 { d(x1) = 2.0; d(x2) = 1.0 - x1; }
         mode Above where s > 0 { d(x1) = 0.0; d(x2) = -1.0; }
+    }
+}
+
+hybrid::model! {
+    /// Its sliding motion in the full state space: `x₁' = 2/(2 − x₁)`, `x₂' = 0`.
+    model Filippov2dSlidingField {
+        state x1, x2;
+        mode Sliding { d(x1) = 2.0 / (2.0 - x1); d(x2) = 0.0; }
     }
 }
 
@@ -89,6 +102,19 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    let field = EvaporatorSlidingField::default();
+    g.bench_function("sliding field in full coordinates", |b| {
+        b.iter(|| {
+            simulate(
+                black_box(&field),
+                EvaporatorSlidingFieldMode::Sliding,
+                t0,
+                x0,
+                t1,
+                &opts,
+            )
+        })
+    });
     g.finish();
 
     let x0 = Filippov2d::state(0.0, 0.0);
@@ -131,6 +157,18 @@ fn bench(c: &mut Criterion) {
                 Filippov2dOnSurfaceMode::Sliding,
                 1.0,
                 y0,
+                1.7,
+                &opts,
+            )
+        })
+    });
+    g.bench_function("sliding field in full coordinates", |b| {
+        b.iter(|| {
+            simulate(
+                black_box(&Filippov2dSlidingField),
+                Filippov2dSlidingFieldMode::Sliding,
+                1.0,
+                x0,
                 1.7,
                 &opts,
             )

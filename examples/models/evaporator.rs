@@ -75,6 +75,25 @@ hybrid::model! {
     }
 }
 
+hybrid::model! {
+    /// The same sliding motion written out by hand in the evaporator's own coordinates:
+    /// `L' = 0`, `p' = −(Rpipe/I) p + I (fin − Lth/Rb) Lth / p` — the smooth sliding dynamics
+    /// in the full state space, without the surface.
+    pub model EvaporatorSlidingField {
+        param rb: f64 = 1.0;
+        param rpipe: f64 = 0.5;
+        param inertia: f64 = 0.5;
+        param fin: f64 = 0.25;
+        param lth: f64 = 0.15;
+        state level, momentum;
+        mode Sliding {
+            d(level) = 0.0;
+            d(momentum) = -rpipe / inertia * momentum
+                + inertia * (fin - lth / rb) * lth / momentum;
+        }
+    }
+}
+
 impl Evaporator {
     /// The inflow at time `t`.
     pub fn inflow(&self, t: f64) -> f64 {

@@ -165,14 +165,28 @@ where
     if (p.na + p.nb).is_finite() && v.iter().all(|c| c.is_finite()) {
         Ok((v, p))
     } else {
-        let motion = Motion::Filippov {
-            surface,
-            alpha,
-            beta,
-            alpha_side,
-        };
-        Err(Error::NonFiniteField(at(t, &motion, x)))
+        Err(filippov_error(surface, alpha, beta, alpha_side, t, x))
     }
+}
+
+/// The error of a non-finite Filippov velocity (cold: out of the stage loop).
+#[cold]
+#[inline(never)]
+fn filippov_error<M: Copy + core::fmt::Debug, const N: usize>(
+    surface: usize,
+    alpha: M,
+    beta: M,
+    alpha_side: i8,
+    t: f64,
+    x: &State<N>,
+) -> Error {
+    let motion = Motion::Filippov {
+        surface,
+        alpha,
+        beta,
+        alpha_side,
+    };
+    Error::NonFiniteField(at(t, &motion, x))
 }
 
 /// The reset of the jump of `mode` on `surface` in `direction`, at `(t, x)`.
