@@ -6,8 +6,10 @@
 //!   (`x' = ∓1` towards `x = 0`, reached at t = 1) held for 10, 100 and 1000 time units;
 //! * with the number of switching surfaces: `K` independent sawtooth relays (`xᵢ' = cᵢ`, a
 //!   guard `xᵢ = 1` rising resets `xᵢ` to −1) for `K = 1 … 64`, `N = S = K`, over `t ∈ [0, 2]`;
-//!   the cost per accepted step should grow linearly in `K`, no worse. (Each relay crosses its
-//!   surface transversally; the engine slides on one surface at a time, see BENCHMARKS.md.)
+//!   the cost per accepted step should grow linearly in `K`, no worse. Each of those relays
+//!   crosses its surface; in a second series relay 0 slides on its surface (from t = 0.5) while
+//!   the others keep crossing theirs. (All relays holding at once would be sliding on `K`
+//!   surfaces, which the engine does only for `K ≤ 2`.)
 //!
 //! `cargo bench --bench scaling`.
 
@@ -58,6 +60,57 @@ impl<const K: usize> Model<K, K> for Sawtooth<K> {
     }
 }
 
+/// The sawtooth relays with relay 0 replaced by one that slides: `x₀' = −sign(x₀) + 1/2` (the
+/// mode is the sign of `x₀`), the others as in [`Sawtooth`]. Relay 0 reaches its surface at
+/// t = 0.5 and slides on it while the others keep crossing theirs.
+struct SlidingAmongSawtooth<const K: usize>;
+
+impl<const K: usize> Model<K, K> for SlidingAmongSawtooth<K> {
+    type Mode = bool;
+    fn field(&self, positive: bool, _t: f64, _x: &State<K>) -> State<K> {
+        State::<K>::from_fn(|i, _| match (i, positive) {
+            (0, true) => -0.5,
+            (0, false) => 1.5,
+            _ => 1.0 + i as f64 / K as f64,
+        })
+    }
+    fn surface(&self, i: usize, _t: f64, x: &State<K>) -> f64 {
+        if i == 0 {
+            x[0]
+        } else {
+            x[i] - 1.0
+        }
+    }
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<K>, f: &State<K>) -> f64 {
+        f[i]
+    }
+    fn watch(&self, _m: bool, i: usize) -> Watch {
+        if i == 0 {
+            Watch::Either
+        } else {
+            Watch::Rising
+        }
+    }
+    fn transition(
+        &self,
+        positive: bool,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        x: &State<K>,
+    ) -> Transition<bool, K> {
+        if i == 0 {
+            return Transition::Switch(d == Direction::Rising);
+        }
+        let mut next = *x;
+        next[i] = -1.0;
+        Transition::Jump {
+            mode: positive,
+            state: next,
+        }
+    }
+}
+
 hybrid::model! {
     /// `x' = +1` below `x = 0`, `−1` above: the state reaches the surface and stays.
     model Attracting {
@@ -87,6 +140,27 @@ fn sawtooth<const K: usize>(
     );
     c.bench_with_input(BenchmarkId::new("sawtooth", K), &K, |b, _| {
         b.iter(|| simulate(black_box(&Sawtooth::<K>), Running, 0.0, x0, 2.0, &opts))
+    });
+}
+
+fn sliding_among_sawtooth<const K: usize>(
+    c: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+) {
+    let opts = options();
+    let mut x0 = State::<K>::from_fn(|i, _| -1.0 + i as f64 / K as f64);
+    x0[0] = 0.25;
+    let m = SlidingAmongSawtooth::<K>;
+    let traj = simulate(&m, true, 0.0, x0, 2.0, &opts).unwrap();
+    assert!(matches!(
+        traj.last.motion,
+        hybrid::Motion::Filippov { surface: 0, .. }
+    ));
+    println!(
+        "sliding among sawtooth, K = {K}: {} steps, {} events",
+        traj.stats.steps_accepted, traj.stats.events
+    );
+    c.bench_with_input(BenchmarkId::new("one sliding", K), &K, |b, _| {
+        b.iter(|| simulate(black_box(&m), true, 0.0, x0, 2.0, &opts))
     });
 }
 
@@ -164,6 +238,13 @@ fn bench(c: &mut Criterion) {
     sawtooth::<16>(&mut g);
     sawtooth::<32>(&mut g);
     sawtooth::<64>(&mut g);
+    sliding_among_sawtooth::<1>(&mut g);
+    sliding_among_sawtooth::<2>(&mut g);
+    sliding_among_sawtooth::<4>(&mut g);
+    sliding_among_sawtooth::<8>(&mut g);
+    sliding_among_sawtooth::<16>(&mut g);
+    sliding_among_sawtooth::<32>(&mut g);
+    sliding_among_sawtooth::<64>(&mut g);
     g.finish();
 }
 
