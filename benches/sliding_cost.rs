@@ -5,7 +5,9 @@
 //! * evaporator: from the sliding start on `L = Lth` (seed Fig. 10 parameters, `Lth = 0.15`)
 //!   for 200 time units, vs `p' = −(Rpipe/I) p + I (fin − Lth/Rb) Lth / p`;
 //! * the 2-D closed-form Filippov system of the tests: sliding from `(0, 0)` at `t = 1` to
-//!   `t = 1.7` (exit at 1.75), vs `x₁' = 2/(2 − x₁)`.
+//!   `t = 1.7` (exit at 1.75), vs `x₁' = 2/(2 − x₁)`;
+//! * a larger model: a chain of five masses (ten states, nonlinear springs) whose first mass
+//!   sticks to a belt for 100 time units, vs the nine-state chain with that mass stuck.
 //!
 //! A third variant of each, the sliding field written out by hand as one smooth mode in the
 //! model's own coordinates, separates the cost of the extra dimension from that of the sliding
@@ -47,6 +49,70 @@ hybrid::model! {
     model Filippov2dOnSurface {
         state x1;
         mode Sliding { d(x1) = 2.0 / (2.0 - x1); }
+    }
+}
+
+hybrid::model! {
+    /// Five unit masses in a chain of nonlinear springs (`f(d) = k d + kn d³`) and dampers `c`;
+    /// mass 1 is tied to a wall by `k0` and rides a belt moving at `vb` with Coulomb friction
+    /// `fs`. Surface: its velocity relative to the belt. While it sticks (Filippov sliding on
+    /// `v1 = vb`) the other four masses go on oscillating.
+    model BeltChain {
+        param k0: f64 = 1.0;
+        param k: f64 = 4.0;
+        param kn: f64 = 2.0;
+        param c: f64 = 0.05;
+        param fs: f64 = 3.0;
+        param vb: f64 = 0.01;
+        state x1, v1, x2, v2, x3, v3, x4, v4, x5, v5;
+        surface relative = v1 - vb;
+        mode Back where relative < 0 {
+            let (d1, d2, d3, d4) = (x2 - x1, x3 - x2, x4 - x3, x5 - x4);
+            let f1 = k * d1 + kn * d1 * d1 * d1 + c * (v2 - v1);
+            let f2 = k * d2 + kn * d2 * d2 * d2 + c * (v3 - v2);
+            let f3 = k * d3 + kn * d3 * d3 * d3 + c * (v4 - v3);
+            let f4 = k * d4 + kn * d4 * d4 * d4 + c * (v5 - v4);
+            d(x1) = v1; d(v1) = -k0 * x1 + f1 + fs;
+            d(x2) = v2; d(v2) = f2 - f1;
+            d(x3) = v3; d(v3) = f3 - f2;
+            d(x4) = v4; d(v4) = f4 - f3;
+            d(x5) = v5; d(v5) = -f4;
+        }
+        mode Ahead where relative > 0 {
+            let (d1, d2, d3, d4) = (x2 - x1, x3 - x2, x4 - x3, x5 - x4);
+            let f1 = k * d1 + kn * d1 * d1 * d1 + c * (v2 - v1);
+            let f2 = k * d2 + kn * d2 * d2 * d2 + c * (v3 - v2);
+            let f3 = k * d3 + kn * d3 * d3 * d3 + c * (v4 - v3);
+            let f4 = k * d4 + kn * d4 * d4 * d4 + c * (v5 - v4);
+            d(x1) = v1; d(v1) = -k0 * x1 + f1 - fs;
+            d(x2) = v2; d(v2) = f2 - f1;
+            d(x3) = v3; d(v3) = f3 - f2;
+            d(x4) = v4; d(v4) = f4 - f3;
+            d(x5) = v5; d(v5) = -f4;
+        }
+    }
+}
+
+hybrid::model! {
+    /// The chain with mass 1 stuck to the belt: `x1' = vb`, `v1 = vb` eliminated.
+    model BeltChainStuck {
+        param k: f64 = 4.0;
+        param kn: f64 = 2.0;
+        param c: f64 = 0.05;
+        param vb: f64 = 0.01;
+        state x1, x2, v2, x3, v3, x4, v4, x5, v5;
+        mode Stuck {
+            let (d1, d2, d3, d4) = (x2 - x1, x3 - x2, x4 - x3, x5 - x4);
+            let f1 = k * d1 + kn * d1 * d1 * d1 + c * (v2 - vb);
+            let f2 = k * d2 + kn * d2 * d2 * d2 + c * (v3 - v2);
+            let f3 = k * d3 + kn * d3 * d3 * d3 + c * (v4 - v3);
+            let f4 = k * d4 + kn * d4 * d4 * d4 + c * (v5 - v4);
+            d(x1) = vb;
+            d(x2) = v2; d(v2) = f2 - f1;
+            d(x3) = v3; d(v3) = f3 - f2;
+            d(x4) = v4; d(v4) = f4 - f3;
+            d(x5) = v5; d(v5) = -f4;
+        }
     }
 }
 
@@ -177,5 +243,47 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The belt chain stuck for 100 time units (mass 1 from `x1 = 0`, the others displaced),
+/// engine vs the reduced 9-state ODE.
+fn chain(c: &mut Criterion) {
+    let opts = options();
+    let m = BeltChain::default();
+    let (t0, t1) = (0.0, 100.0);
+    let x0 = BeltChain::state(0.0, m.vb, 0.3, 0.0, -0.2, 0.0, 0.4, 0.0, 0.1, 0.0);
+    let reduced = BeltChainStuck::default();
+    let y0 = BeltChainStuck::state(0.0, 0.3, 0.0, -0.2, 0.0, 0.4, 0.0, 0.1, 0.0);
+    let full = simulate(&m, BeltChainMode::Ahead, t0, x0, t1, &opts).unwrap();
+    assert!(matches!(full.last.motion, Motion::Filippov { .. }));
+    assert_eq!(full.events.len(), 1, "{:?}", full.events);
+    let red = simulate(&reduced, BeltChainStuckMode::Stuck, t0, y0, t1, &opts).unwrap();
+    for (i, j) in [(0, 0), (2, 1), (5, 4), (9, 8)] {
+        assert!((full.last.x[i] - red.last.x[j]).abs() < 1e-6, "{i}");
+    }
+    eprintln!(
+        "chain: engine {} steps, {} field evaluations; reduced {} steps, {} evaluations",
+        full.stats.steps_accepted,
+        full.stats.field_evaluations,
+        red.stats.steps_accepted,
+        red.stats.field_evaluations
+    );
+    let mut g = c.benchmark_group("sliding-chain");
+    g.bench_function("engine", |b| {
+        b.iter(|| simulate(black_box(&m), BeltChainMode::Ahead, t0, x0, t1, &opts))
+    });
+    g.bench_function("reduced ODE", |b| {
+        b.iter(|| {
+            simulate(
+                black_box(&reduced),
+                BeltChainStuckMode::Stuck,
+                t0,
+                y0,
+                t1,
+                &opts,
+            )
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, chain);
 criterion_main!(benches);

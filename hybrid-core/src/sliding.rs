@@ -142,11 +142,21 @@ where
     Ok(p)
 }
 
-/// The Filippov point of sliding on `surface` between `alpha` and `beta` at `(t, x)` with its
-/// velocity, checked for finiteness: a non-finite field or normal component makes `r` or `v`
-/// non-finite. `alpha_side` names the motion in an error.
+/// What the driver keeps of a Filippov point: the normal components (the exit values) and the
+/// difference of the fields `fα − fβ` (the direction of the projection), without the fields.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FilippovEnd<const N: usize> {
+    pub diff: State<N>,
+    pub na: f64,
+    pub nb: f64,
+}
+
+/// The velocity `v = fβ + (fα − fβ) r` of sliding on `surface` between `alpha` and `beta` at
+/// `(t, x)`, checked for finiteness (a non-finite field or normal component makes `r` or `v`
+/// non-finite), with what the driver keeps of the point written to `end`. `alpha_side` names
+/// the motion in an error. Written to stay small enough to inline into the stepper's stages.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     model: &Md,
     surface: usize,
@@ -156,16 +166,34 @@ pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
-) -> Result<(State<N>, FilippovPoint<N>), Error>
+    end: &mut FilippovEnd<N>,
+) -> Result<State<N>, Error>
 where
     Md: Model<N, S>,
 {
     let p = filippov_point(model, surface, alpha, beta, t, x, stats);
-    let v = p.velocity();
+    let diff = p.fa - p.fb;
+    let v = p.fb + diff * (p.nb / (p.nb - p.na));
     if (p.na + p.nb).is_finite() && v.iter().all(|c| c.is_finite()) {
-        Ok((v, p))
+        *end = FilippovEnd {
+            diff,
+            na: p.na,
+            nb: p.nb,
+        };
+        Ok(v)
     } else {
         Err(filippov_error(surface, alpha, beta, alpha_side, t, x))
+    }
+}
+
+impl<const N: usize> FilippovEnd<N> {
+    /// A placeholder, overwritten by [`filippov_eval`] before it is read.
+    pub fn empty() -> Self {
+        FilippovEnd {
+            diff: State::zeros(),
+            na: f64::NAN,
+            nb: f64::NAN,
+        }
     }
 }
 
@@ -247,7 +275,7 @@ pub(crate) fn motion_eval<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
-) -> Result<(State<N>, Option<FilippovPoint<N>>), Error>
+) -> Result<(State<N>, Option<FilippovEnd<N>>), Error>
 where
     Md: Model<N, S>,
 {
@@ -259,8 +287,11 @@ where
             beta,
             alpha_side,
         } => {
-            let (v, p) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
-            Ok((v, Some(p)))
+            let mut end = FilippovEnd::empty();
+            let v = filippov_eval(
+                model, surface, alpha, beta, alpha_side, t, x, stats, &mut end,
+            )?;
+            Ok((v, Some(end)))
         }
         Motion::Intersection {
             surfaces, modes, ..
@@ -304,7 +335,7 @@ where
 }
 
 /// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
-pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovPoint<N>) -> Exits {
+pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovEnd<N>) -> Exits {
     let s = f64::from(alpha_side);
     [-s * p.na, s * p.nb, f64::INFINITY, f64::INFINITY]
 }
@@ -315,7 +346,7 @@ pub(crate) fn exits_at<Md, const N: usize, const S: usize>(
     motion: Motion<Md::Mode>,
     t: f64,
     x: &State<N>,
-    point: Option<&FilippovPoint<N>>,
+    point: Option<&FilippovEnd<N>>,
     stats: &mut Stats,
 ) -> Result<Exits, Error>
 where
@@ -362,8 +393,11 @@ where
             beta,
             alpha_side,
         } => {
-            let (_, p) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
-            Ok(filippov_exits(alpha_side, &p))
+            let mut end = FilippovEnd::empty();
+            filippov_eval(
+                model, surface, alpha, beta, alpha_side, t, x, stats, &mut end,
+            )?;
+            Ok(filippov_exits(alpha_side, &end))
         }
         Motion::Constrained {
             surface,

@@ -4,11 +4,11 @@
 use super::{Engine, Watched};
 use crate::error::Error;
 use crate::intersection::corner_point;
-use crate::model::FilippovPoint;
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
     direction_of, exit_values, exits_at, filippov_eval, gradient, motion_eval, rate, reset,
+    FilippovEnd,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -155,7 +155,7 @@ where
         t1: f64,
         h: f64,
         x1: State<N>,
-        end: Option<(State<N>, Option<FilippovPoint<N>>)>,
+        end: Option<(State<N>, Option<FilippovEnd<N>>)>,
     ) -> Result<Option<f64>, Error> {
         let (f1, point) = match end {
             Some(e) => e,
@@ -362,10 +362,7 @@ where
     /// `known`, when given, is the surface value and the Filippov point already evaluated at the
     /// current state. The Newton step converges quadratically, so a second one is taken only if
     /// the first leaves the correction above that threshold.
-    pub(super) fn project(
-        &mut self,
-        known: Option<(f64, FilippovPoint<N>)>,
-    ) -> Result<bool, Error> {
+    pub(super) fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Error> {
         match self.motion {
             Motion::Mode(_) => Ok(false),
             Motion::Filippov {
@@ -387,20 +384,17 @@ where
                     let p = match point {
                         Some(p) => p,
                         None => {
+                            let mut end = FilippovEnd::empty();
+                            let (t, x) = (self.t, self.x);
+                            let stats = &mut self.stats;
                             filippov_eval(
-                                self.model,
-                                surface,
-                                alpha,
-                                beta,
-                                alpha_side,
-                                self.t,
-                                &self.x,
-                                &mut self.stats,
-                            )?
-                            .1
+                                self.model, surface, alpha, beta, alpha_side, t, &x, stats,
+                                &mut end,
+                            )?;
+                            end
                         }
                     };
-                    let dx = (p.fa - p.fb) * (hv / (p.na - p.nb));
+                    let dx = p.diff * (hv / (p.na - p.nb));
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
                     if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
                         break;

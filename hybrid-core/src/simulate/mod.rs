@@ -20,7 +20,7 @@ use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
     at, curvature, exits_at, filippov_eval, mode_field, motion_eval, motion_velocity, rate,
-    rate_estimate, Exits,
+    rate_estimate, Exits, FilippovEnd,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
 use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
@@ -333,7 +333,8 @@ where
             let stats = &mut self.stats;
             // The Filippov point of the last evaluation: for methods that evaluate the field at
             // the end of the step (Dormand–Prince's last stage, RK4's f₁) it is the end point's.
-            let mut last = None;
+            let mut last = FilippovEnd::empty();
+            let mut last_set = false;
             self.dense_cache = None;
             // One closure per kind of motion, so that each stage runs the motion's own code
             // (inlined into the stepper) without dispatching on the motion.
@@ -352,10 +353,10 @@ where
                     alpha_side,
                 } => self.stepper.attempt(
                     &mut |tt, xx: &State<N>| {
-                        let (v, point) =
-                            filippov_eval(model, surface, alpha, beta, alpha_side, tt, xx, stats)?;
-                        last = Some(point);
-                        Ok(v)
+                        last_set = true;
+                        filippov_eval(
+                            model, surface, alpha, beta, alpha_side, tt, xx, stats, &mut last,
+                        )
                     },
                     t,
                     &x,
@@ -386,7 +387,7 @@ where
             } else {
                 t + h_try
             };
-            let end = attempt.f.map(|f| (f, last));
+            let end = attempt.f.map(|f| (f, last_set.then_some(last)));
             if let Some(fraction) = self.advance(t1, h_try, attempt.x, end)? {
                 // Retry shortened to just past the event; the proposal for the step after it
                 // is the one this (full) step earned.
