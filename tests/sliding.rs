@@ -332,3 +332,70 @@ fn an_empty_time_span_returns_the_initial_point() {
     assert_eq!(traj.outputs.len(), 1);
     assert_eq!(traj.stats.steps_accepted, 0);
 }
+
+/// A relay `x₀' = −sign(x₀) + 1/2` (mode: the sign of `x₀`) beside a sawtooth `x₁' = 1` whose
+/// guard `x₁ = 1` resets it to −1.
+struct RelayBesideSawtooth;
+
+impl hybrid::Model<2, 2> for RelayBesideSawtooth {
+    type Mode = bool;
+    fn field(&self, positive: bool, _t: f64, _x: &hybrid::State<2>) -> hybrid::State<2> {
+        vector![if positive { -0.5 } else { 1.5 }, 1.0]
+    }
+    fn surface(&self, i: usize, _t: f64, x: &hybrid::State<2>) -> f64 {
+        if i == 0 {
+            x[0]
+        } else {
+            x[1] - 1.0
+        }
+    }
+    fn watch(&self, _m: bool, i: usize) -> hybrid::Watch {
+        if i == 0 {
+            hybrid::Watch::Either
+        } else {
+            hybrid::Watch::Rising
+        }
+    }
+    fn transition(
+        &self,
+        positive: bool,
+        i: usize,
+        d: hybrid::Direction,
+        _t: f64,
+        x: &hybrid::State<2>,
+    ) -> hybrid::Transition<bool, 2> {
+        if i == 0 {
+            hybrid::Transition::Switch(d == hybrid::Direction::Rising)
+        } else {
+            hybrid::Transition::Jump {
+                mode: positive,
+                state: vector![x[0], -1.0],
+            }
+        }
+    }
+}
+
+#[test]
+fn a_jump_elsewhere_keeps_the_sliding_going() {
+    // x₀ reaches 0 at t = 0.5 and slides; x₁ jumps at t = 2, 4, 6.
+    let traj = simulate(
+        &RelayBesideSawtooth,
+        true,
+        0.0,
+        vector![0.25, -1.0],
+        7.0,
+        &Options::default(),
+    )
+    .unwrap();
+    let log: Vec<_> = traj.events.iter().map(|e| (e.kind, e.t)).collect();
+    assert_eq!(traj.events.len(), 4, "{log:?}");
+    assert_eq!(traj.events[0].kind, EventKind::SlidingStart);
+    for (e, t) in traj.events[1..].iter().zip([2.0, 4.0, 6.0]) {
+        assert_eq!(e.kind, EventKind::Jump);
+        assert!((e.t - t).abs() < 1e-9, "{log:?}");
+        assert_eq!(e.before, e.after);
+        assert!(matches!(e.after, Motion::Filippov { surface: 0, .. }));
+    }
+    assert_eq!(traj.last.x[0], 0.0);
+    assert!(traj.last.x[1].abs() < 1e-9, "{}", traj.last.x);
+}

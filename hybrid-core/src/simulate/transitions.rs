@@ -7,7 +7,9 @@ use crate::error::Error;
 use crate::intersection::corner_point;
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
-use crate::sliding::{filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate};
+use crate::sliding::{
+    exit_values, filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate,
+};
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{Event, EventKind, Motion, Termination};
 
@@ -54,6 +56,14 @@ where
                     // A jump that changes nothing while sliding: not an event.
                     self.sides[i] = d.sign() as i8;
                     return Ok(());
+                }
+                if mode == m && self.jump_keeps_sliding(i, &state)? {
+                    let before = self.motion;
+                    self.sides[i] = 0;
+                    self.x = state;
+                    let _ = self.project(None)?;
+                    self.log(i, EventKind::Jump, before)?;
+                    return self.check_zeno(i, mode);
                 }
             }
             let before = self.motion;
@@ -152,6 +162,25 @@ where
         let _ = self.project(None)?;
         self.log(j, EventKind::SlidingStart, before)?;
         Ok(true)
+    }
+
+    /// Whether a jump on another surface `i` to `state` (same mode) leaves a Filippov sliding
+    /// motion in place: the reset keeps the state on the sliding surface
+    /// (`|h| ≤ surface_tol`) and both fields still press into it there (both exit values
+    /// positive). The sliding then goes on from the reset state with one `Jump` event, instead
+    /// of ending, jumping and starting again.
+    fn jump_keeps_sliding(&mut self, i: usize, state: &State<N>) -> Result<bool, Error> {
+        let Motion::Filippov { surface, .. } = self.motion else {
+            return Ok(false);
+        };
+        if surface == i || !state.iter().all(|v| v.is_finite()) {
+            return Ok(false);
+        }
+        if self.surface(surface, self.t, state)?.abs() > self.opt.surface_tol {
+            return Ok(false);
+        }
+        let exits = exit_values(self.model, self.motion, self.t, state, &mut self.stats)?;
+        Ok(exits.iter().all(|&e| e > 0.0))
     }
 
     /// Whether a reset to `state` leaves the current state unchanged within a hundredth of the
