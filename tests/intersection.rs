@@ -8,7 +8,8 @@
 //! `λ₁ = (1 + b)/2` (weights of the positive sides).
 
 use hybrid::{
-    simulate, Direction, Error, EventKind, Model, Motion, Options, State, Transition, Watch,
+    simulate, Direction, Error, EventKind, Model, Motion, Options, State, Trajectory, Transition,
+    Watch,
 };
 
 hybrid::model! {
@@ -49,6 +50,19 @@ fn tight() -> Options {
     }
 }
 
+/// The relays from `(x, y, 0)` in `PP` at `t = 0` to `t_end`, at tight tolerances.
+fn from_pp(r: &Relays, x: f64, y: f64, t_end: f64) -> Trajectory<RelaysMode, 3> {
+    simulate(
+        r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(x, y, 0.0),
+        t_end,
+        &tight(),
+    )
+    .unwrap()
+}
+
 /// `z'` for the bilinear weights `λ` (positive sides of `x` and `y`).
 fn witness_rate(r: &Relays, l: [f64; 2]) -> f64 {
     (1.0 - l[1]) * ((1.0 - l[0]) * r.c0 + l[0] * r.c1) + l[1] * ((1.0 - l[0]) * r.c2 + l[0] * r.c3)
@@ -58,15 +72,7 @@ fn witness_rate(r: &Relays, l: [f64; 2]) -> f64 {
 fn decoupled_relays_slide_on_the_intersection_with_each_relays_own_weights() {
     let r = Relays::default();
     let t_end = 10.0;
-    let traj = simulate(
-        &r,
-        RelaysMode::PP,
-        0.0,
-        Relays::state(1.0, 2.0, 0.0),
-        t_end,
-        &tight(),
-    )
-    .unwrap();
+    let traj = from_pp(&r, 1.0, 2.0, t_end);
     // y reaches its surface first (y' = −1.3 from 2), then x (x' = −0.5 from 1) at t = 2.
     let t_y = 2.0 / 1.3;
     let kinds: Vec<_> = traj.events.iter().map(|e| (e.kind, e.t)).collect();
@@ -109,15 +115,7 @@ fn decoupled_relays_slide_on_the_intersection_with_each_relays_own_weights() {
 fn sliding_on_the_intersection_takes_large_steps() {
     let r = Relays::default();
     for t_end in [10.0, 1e3, 1e6] {
-        let traj = simulate(
-            &r,
-            RelaysMode::PP,
-            0.0,
-            Relays::state(1.0, 2.0, 0.0),
-            t_end,
-            &tight(),
-        )
-        .unwrap();
+        let traj = from_pp(&r, 1.0, 2.0, t_end);
         assert_eq!(traj.events.len(), 2);
         assert!(traj.stats.steps_accepted < 60, "{t_end}: {:?}", traj.stats);
     }
@@ -155,15 +153,7 @@ fn coupled_relays_slide_with_the_weights_that_make_both_rates_vanish() {
         ..Relays::default()
     };
     let t_end = 6.0;
-    let traj = simulate(
-        &r,
-        RelaysMode::PP,
-        0.0,
-        Relays::state(1.0, 2.0, 0.0),
-        t_end,
-        &tight(),
-    )
-    .unwrap();
+    let traj = from_pp(&r, 1.0, 2.0, t_end);
     let start = traj
         .events
         .iter()
@@ -199,15 +189,7 @@ fn intersection_sliding_ends_when_a_weight_reaches_one() {
         ..Relays::default()
     };
     let t_end = 6.0;
-    let traj = simulate(
-        &r,
-        RelaysMode::PP,
-        0.0,
-        Relays::state(1.0, 2.0, 0.0),
-        t_end,
-        &tight(),
-    )
-    .unwrap();
+    let traj = from_pp(&r, 1.0, 2.0, t_end);
     let end = traj
         .events
         .iter()
@@ -317,15 +299,7 @@ fn both_surfaces_reached_at_the_same_instant() {
         b: 0.0,
         ..Relays::default()
     };
-    let traj = simulate(
-        &r,
-        RelaysMode::PP,
-        0.0,
-        Relays::state(1.0, 1.0, 0.0),
-        3.0,
-        &tight(),
-    )
-    .unwrap();
+    let traj = from_pp(&r, 1.0, 1.0, 3.0);
     assert!(
         traj.events.iter().all(|e| (e.t - 1.0).abs() < 1e-9),
         "{:?}",
@@ -350,15 +324,7 @@ fn crossing_a_second_surface_while_sliding_on_the_first() {
         ..Relays::default()
     };
     let t_end = 4.0;
-    let traj = simulate(
-        &r,
-        RelaysMode::PP,
-        0.0,
-        Relays::state(1.0, 8.0, 0.0),
-        t_end,
-        &tight(),
-    )
-    .unwrap();
+    let traj = from_pp(&r, 1.0, 8.0, t_end);
     assert!(
         matches!(traj.last.motion, Motion::Filippov { surface: 0, .. }),
         "{:?}",

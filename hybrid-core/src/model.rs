@@ -228,6 +228,13 @@ pub trait Model<const N: usize, const S: usize> {
     }
 }
 
+/// `ε^{1/3}` (`ε = f64::EPSILON`), the relative step of central differences: `f64::cbrt` is not
+/// a `const fn`, and the engine would otherwise compute it at every difference.
+pub(crate) const EPS_CBRT: f64 = 6.055_454_452_393_339_5e-6;
+
+/// `ε^{1/4} = 2⁻¹³`, the relative step of second differences.
+pub(crate) const EPS_QUARTER: f64 = 1.220_703_125e-4;
+
 /// The rate `dh_i/dt` along `f` by the central difference along the flow direction,
 /// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ`, `δ = ε^{1/3} (1+‖x‖∞)/(1+‖f‖∞)`: the default of
 /// [`Model::surface_rate`], available to implementations that know only some rates exactly.
@@ -241,8 +248,17 @@ pub fn rate_by_difference<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S> + ?Sized,
 {
-    let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+    let delta = EPS_CBRT * (1.0 + x.amax()) / (1.0 + f.amax());
     let plus = model.surface(i, t + delta, &(x + f * delta));
     let minus = model.surface(i, t - delta, &(x - f * delta));
     (plus - minus) / (2.0 * delta)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn difference_steps_are_the_powers_of_epsilon() {
+        assert_eq!(super::EPS_CBRT, f64::EPSILON.cbrt());
+        assert_eq!(super::EPS_QUARTER, f64::EPSILON.powf(0.25));
+    }
 }

@@ -26,7 +26,7 @@
 
 use crate::error::{At, Error};
 use crate::intersection::corner_point;
-use crate::model::{Direction, FilippovPoint, Model, State, Transition};
+use crate::model::{Direction, FilippovPoint, Model, State, Transition, EPS_CBRT, EPS_QUARTER};
 
 /// Values of the exit functions of a sliding motion (at most four are in use).
 pub(crate) type Exits = [f64; 4];
@@ -261,7 +261,7 @@ pub(crate) fn constrained_velocity<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+    let delta = EPS_CBRT * (1.0 + x.amax()) / (1.0 + f.amax());
     let plus = reset(model, mode, surface, direction, t + delta, &(x + f * delta))?;
     let minus = reset(model, mode, surface, direction, t - delta, &(x - f * delta))?;
     Ok((plus - minus) / (2.0 * delta))
@@ -457,7 +457,7 @@ where
 
 /// The probe step `δ = ε^{1/4}(1+‖x‖∞)/(1+‖f‖∞)` of the second-order tests at a surface.
 pub(crate) fn probe_step<const N: usize>(x: &State<N>, f: &State<N>) -> f64 {
-    f64::EPSILON.powf(0.25) * (1.0 + x.amax()) / (1.0 + f.amax())
+    EPS_QUARTER * (1.0 + x.amax()) / (1.0 + f.amax())
 }
 
 /// The flow of `mode` from `(t, x)` over `tau` (either sign) by one classic RK4 step, `f` the
@@ -494,7 +494,7 @@ where
 {
     let mut g = State::<N>::zeros();
     for j in 0..N {
-        let d = f64::EPSILON.cbrt() * (1.0 + x[j].abs());
+        let d = EPS_CBRT * (1.0 + x[j].abs());
         let (mut xp, mut xm) = (*x, *x);
         xp[j] += d;
         xm[j] -= d;
@@ -519,7 +519,7 @@ pub(crate) fn rate_estimate<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let delta = f64::EPSILON.cbrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+    let delta = EPS_CBRT * (1.0 + x.amax()) / (1.0 + f.amax());
     let h = |d: f64| model.surface(i, t + d, &(x + f * d));
     let (p1, m1, p2, m2) = (h(delta), h(-delta), h(2.0 * delta), h(-2.0 * delta));
     stats.surface_evaluations += 4;
