@@ -353,3 +353,36 @@ fn crossing_a_second_surface_while_sliding_on_the_first() {
         traj.last.x[2]
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 100, ..Default::default() })]
+
+    /// From random starts, with random drifts and couplings that keep both surfaces
+    /// attracting (`|a| + |k| < 1`, `|b| + |m| < 1`), the relays end on the intersection, held
+    /// there, and the witness grows at the bilinear rate of the weights Newton's method finds.
+    #[test]
+    fn random_relays_slide_with_the_bilinear_weights(
+        a in -0.6f64..0.6, b in -0.6f64..0.6, k in -0.3f64..0.3, m in -0.3f64..0.3,
+        x in 0.2f64..2.0, y in 0.2f64..2.0,
+    ) {
+        let r = Relays { a, b, k, m, ..Relays::default() };
+        let t_end = 3.0 * (x + y) / 0.1;
+        let traj = from_pp(&r, x, y, t_end);
+        let start = traj
+            .events
+            .iter()
+            .find(|e| matches!(e.after, Motion::Intersection { .. }))
+            .expect("sliding on the intersection");
+        let held = matches!(traj.last.motion, Motion::Intersection { .. });
+        proptest::prop_assert!(held, "{:?}", traj.events);
+        proptest::prop_assert!(traj.last.x[0].abs() < 1e-12 && traj.last.x[1].abs() < 1e-12);
+        let corners = Relays::MODES.map(|mode| {
+            let f = r.field(mode, 0.0, &State::<3>::zeros());
+            (f[0], f[1])
+        });
+        let l = newton_weights([corners.map(|c| c.0), corners.map(|c| c.1)]);
+        proptest::prop_assert!(l.iter().all(|v| (0.0..=1.0).contains(v)), "{:?}", l);
+        let z = start.x[2] + witness_rate(&r, l) * (t_end - start.t);
+        proptest::prop_assert!((traj.last.x[2] - z).abs() < 1e-8 * z, "{} vs {}", traj.last.x[2], z);
+    }
+}
