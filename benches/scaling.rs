@@ -9,7 +9,7 @@
 //!   the cost per accepted step should grow linearly in `K`, no worse. Each of those relays
 //!   crosses its surface; in a second series relay 0 slides on its surface (from t = 0.5) while
 //!   the others keep crossing theirs. (All relays holding at once would be sliding on `K`
-//!   surfaces, which the engine does only for `K ≤ 2`.)
+//!   surfaces, which the engine does only for `K ≤ 3`.)
 //!
 //! `cargo bench --bench scaling`.
 

@@ -84,12 +84,14 @@ fn decoupled_relays_slide_on_the_intersection_with_each_relays_own_weights() {
     assert!(matches!(
         traj.last.motion,
         Motion::Intersection {
-            surfaces: [0, 1],
+            surfaces: [0, 1, _],
+            count: 2,
             modes: [
                 RelaysMode::NN,
                 RelaysMode::PN,
                 RelaysMode::NP,
-                RelaysMode::PP
+                RelaysMode::PP,
+                ..
             ],
             ..
         }
@@ -216,23 +218,43 @@ fn intersection_sliding_ends_when_a_weight_reaches_one() {
     assert!(traj.last.x[1].abs() < 1e-12);
 }
 
-/// Three relays with a bitmask mode (bit `i` set: `xᵢ > 0`): `xᵢ' = −sign(xᵢ) + dᵢ`.
-struct ThreeRelays {
-    drift: [f64; 3],
+/// `K` relays with a bitmask mode (bit `i` set: `xᵢ > 0`),
+/// `xᵢ' = −sign(xᵢ) + dᵢ + ramp·t·[i = 0] + coupling·sign(x_{i+1 mod K})`, and a witness
+/// `x_K' = c + 1` in corner `c` (`N = K + 1`).
+struct BitRelays<const K: usize> {
+    drift: [f64; K],
+    ramp: f64,
+    coupling: f64,
 }
 
-impl Model<3, 3> for ThreeRelays {
+impl<const K: usize> BitRelays<K> {
+    fn sign(mode: u8, i: usize) -> f64 {
+        if mode & (1 << i) != 0 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+}
+
+impl<const K: usize, const N: usize> Model<N, K> for BitRelays<K> {
     type Mode = u8;
-    fn field(&self, mode: u8, _t: f64, _x: &State<3>) -> State<3> {
-        State::<3>::from_fn(|i, _| {
-            let sign = if mode & (1 << i) != 0 { 1.0 } else { -1.0 };
-            -sign + self.drift[i]
+    fn field(&self, mode: u8, t: f64, _x: &State<N>) -> State<N> {
+        State::<N>::from_fn(|i, _| {
+            if i == K {
+                return f64::from(mode) + 1.0;
+            }
+            let ramp = if i == 0 { self.ramp * t } else { 0.0 };
+            -Self::sign(mode, i)
+                + self.drift[i]
+                + ramp
+                + self.coupling * Self::sign(mode, (i + 1) % K)
         })
     }
-    fn surface(&self, i: usize, _t: f64, x: &State<3>) -> f64 {
+    fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
         x[i]
     }
-    fn surface_rate(&self, i: usize, _t: f64, _x: &State<3>, f: &State<3>) -> f64 {
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<N>, f: &State<N>) -> f64 {
         f[i]
     }
     fn watch(&self, _mode: u8, _i: usize) -> Watch {
@@ -244,8 +266,8 @@ impl Model<3, 3> for ThreeRelays {
         i: usize,
         d: Direction,
         _t: f64,
-        _x: &State<3>,
-    ) -> Transition<u8, 3> {
+        _x: &State<N>,
+    ) -> Transition<u8, N> {
         match d {
             Direction::Rising => Transition::Switch(mode | (1 << i)),
             Direction::Falling => Transition::Switch(mode & !(1 << i)),
@@ -253,41 +275,202 @@ impl Model<3, 3> for ThreeRelays {
     }
 }
 
-#[test]
-fn a_third_surface_reached_while_sliding_on_two_is_an_error() {
-    let m = ThreeRelays {
-        drift: [0.5, -0.3, 0.2],
-    };
-    // x₀ at t = 2, x₁ at 2/1.3, x₂ at 3/0.8 = 3.75, where the engine stops.
-    let x0 = State::<3>::from([1.0, 2.0, 3.0]);
-    let err = simulate(&m, 0b111, 0.0, x0, 10.0, &tight()).unwrap_err();
-    match err {
-        Error::IntersectionSliding { surfaces, at, .. } => {
-            assert_eq!(surfaces, [0, 1]);
-            assert!((at.t - 3.75).abs() < 1e-8, "{at}");
-        }
-        e => panic!("{e}"),
+/// The witness rate `Σ_c w_c(λ) (c + 1)` of three relays.
+fn witness3(l: [f64; 3]) -> f64 {
+    (0..8)
+        .map(|c: u32| {
+            let w: f64 = (0..3)
+                .map(|j| if c >> j & 1 == 1 { l[j] } else { 1.0 - l[j] })
+                .product();
+            w * f64::from(c + 1)
+        })
+        .sum()
+}
+
+fn three(drift: [f64; 3], ramp: f64, coupling: f64) -> BitRelays<3> {
+    BitRelays {
+        drift,
+        ramp,
+        coupling,
     }
 }
 
 #[test]
 fn hand_written_bitmask_modes_slide_on_two_surfaces() {
-    // The same engine path for a model that names its modes by bitmask: two relays of three
-    // slide together; the third (x₂' = 1.2 from x₂ = −3) does not reach its surface by t = 2.4.
-    let m = ThreeRelays {
-        drift: [0.5, -0.3, 0.2],
-    };
-    let x0 = State::<3>::from([1.0, 2.0, -3.0]);
+    // Two relays of three slide together; the third (x₂' = 1.2 from x₂ = −3) does not reach
+    // its surface by t = 2.4.
+    let m = three([0.5, -0.3, 0.2], 0.0, 0.0);
+    let x0 = State::<4>::from([1.0, 2.0, -3.0, 0.0]);
     let traj = simulate(&m, 0b011, 0.0, x0, 2.4, &tight()).unwrap();
     assert!(matches!(
         traj.last.motion,
         Motion::Intersection {
-            surfaces: [0, 1],
-            modes: [0b000, 0b001, 0b010, 0b011],
+            surfaces: [0, 1, _],
+            count: 2,
+            modes: [0b000, 0b001, 0b010, 0b011, ..],
             ..
         }
     ));
     assert!((traj.last.x[2] - (-3.0 + 1.2 * 2.4)).abs() < 1e-10);
+}
+
+#[test]
+fn three_decoupled_relays_slide_on_the_triple_intersection() {
+    // x₁ at 2/1.3, x₀ at 2, x₂ at 3/0.8 = 3.75; then λ = ((1 + dᵢ)/2) = (0.75, 0.35, 0.6).
+    let m = three([0.5, -0.3, 0.2], 0.0, 0.0);
+    let x0 = State::<4>::from([1.0, 2.0, 3.0, 0.0]);
+    let t_end = 6.0;
+    let traj = simulate(&m, 0b111, 0.0, x0, t_end, &tight()).unwrap();
+    let kinds: Vec<_> = traj.events.iter().map(|e| (e.kind, e.t)).collect();
+    assert_eq!(traj.events.len(), 3, "{kinds:?}");
+    for (e, t) in traj.events.iter().zip([2.0 / 1.3, 2.0, 3.75]) {
+        assert_eq!(e.kind, EventKind::SlidingStart);
+        assert!((e.t - t).abs() < 1e-9, "{kinds:?}");
+    }
+    assert!(matches!(
+        traj.last.motion,
+        Motion::Intersection {
+            surfaces: [0, 1, 2],
+            count: 3,
+            ..
+        }
+    ));
+    assert!(
+        (0..3).all(|i| traj.last.x[i].abs() < 1e-12),
+        "{}",
+        traj.last.x
+    );
+    let start = &traj.events[2];
+    let z = start.x[3] + witness3([0.75, 0.35, 0.6]) * (t_end - start.t);
+    assert!(
+        (traj.last.x[3] - z).abs() < 1e-8 * z,
+        "{} vs {z}",
+        traj.last.x[3]
+    );
+}
+
+/// Newton's method on the three multilinear tangency conditions of `m` with a numerical
+/// Jacobian: an independent solution for the coupled relays.
+fn newton3(m: &BitRelays<3>) -> [f64; 3] {
+    let f = |c: u8| <BitRelays<3> as Model<4, 3>>::field(m, c, 0.0, &State::<4>::zeros());
+    let g = |l: [f64; 3]| {
+        let mut g = [0.0; 3];
+        for c in 0..8u8 {
+            let w: f64 = (0..3)
+                .map(|j| if c >> j & 1 == 1 { l[j] } else { 1.0 - l[j] })
+                .product();
+            for (j, gj) in g.iter_mut().enumerate() {
+                *gj += w * f(c)[j];
+            }
+        }
+        g
+    };
+    let mut l = [0.5; 3];
+    for _ in 0..40 {
+        let g0 = g(l);
+        let mut jac = hybrid::nalgebra::Matrix3::zeros();
+        for i in 0..3 {
+            let mut lp = l;
+            lp[i] += 1e-7;
+            let gp = g(lp);
+            for j in 0..3 {
+                jac[(j, i)] = (gp[j] - g0[j]) / 1e-7;
+            }
+        }
+        let step = jac
+            .lu()
+            .solve(&hybrid::nalgebra::Vector3::from(g0))
+            .unwrap();
+        for i in 0..3 {
+            l[i] -= step[i];
+        }
+    }
+    l
+}
+
+#[test]
+fn three_coupled_relays_slide_with_weights_that_make_every_rate_vanish() {
+    let m = three([0.3, -0.2, 0.1], 0.0, 0.2);
+    let x0 = State::<4>::from([1.0, 2.0, 3.0, 0.0]);
+    let t_end = 12.0;
+    let traj = simulate(&m, 0b111, 0.0, x0, t_end, &tight()).unwrap();
+    let start = traj
+        .events
+        .iter()
+        .find(|e| matches!(e.after, Motion::Intersection { count: 3, .. }))
+        .expect("sliding on the triple intersection");
+    assert!(
+        (0..3).all(|i| traj.last.x[i].abs() < 1e-12),
+        "{}",
+        traj.last.x
+    );
+    let l = newton3(&m);
+    assert!(l.iter().all(|v| (0.0..=1.0).contains(v)), "{l:?}");
+    // The decoupled weights would be (0.65, 0.4, 0.55): the coupling moves them.
+    assert!((l[0] - 0.65).abs() > 1e-3, "{l:?}");
+    let z = start.x[3] + witness3(l) * (t_end - start.t);
+    assert!(
+        (traj.last.x[3] - z).abs() < 1e-7 * z,
+        "{} vs {z}",
+        traj.last.x[3]
+    );
+}
+
+#[test]
+fn sliding_on_three_surfaces_ends_on_two_when_a_weight_reaches_one() {
+    // x₀' = ∓1 + t/10: λ₀ = (1 + t/10)/2 reaches 1 at t = 10, where x₀ leaves to x₀ > 0
+    // (x₀ = −(t − 10) + (t² − 100)/20) and the other two go on sliding together.
+    let m = three([0.0, -0.3, 0.2], 0.1, 0.0);
+    let x0 = State::<4>::from([1.0, 2.0, 3.0, 0.0]);
+    let t_end = 12.0;
+    let traj = simulate(&m, 0b111, 0.0, x0, t_end, &tight()).unwrap();
+    let end = traj
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::SlidingEnd)
+        .expect("the end of sliding on three surfaces");
+    assert!(matches!(end.before, Motion::Intersection { count: 3, .. }));
+    assert!((end.t - 10.0).abs() < 1e-8, "{}", end.t);
+    assert_eq!(end.surface, 0);
+    assert!(
+        matches!(
+            traj.last.motion,
+            Motion::Intersection {
+                surfaces: [1, 2, _],
+                count: 2,
+                modes: [0b001, 0b011, 0b101, 0b111, ..],
+                ..
+            }
+        ),
+        "{}",
+        traj.last.motion
+    );
+    let x = -(t_end - 10.0) + (t_end * t_end - 100.0) / 20.0;
+    assert!(
+        (traj.last.x[0] - x).abs() < 1e-8,
+        "{} vs {x}",
+        traj.last.x[0]
+    );
+    assert!(traj.last.x[1].abs() < 1e-12 && traj.last.x[2].abs() < 1e-12);
+}
+
+#[test]
+fn a_fourth_surface_reached_while_sliding_on_three_is_an_error() {
+    let m = BitRelays {
+        drift: [0.5, -0.3, 0.2, 0.1],
+        ramp: 0.0,
+        coupling: 0.0,
+    };
+    // x₁ at 2/1.3, x₀ at 2, x₂ at 3.75, x₃ at 4/0.9 = 4.444…, where the engine stops.
+    let x0 = State::<5>::from([1.0, 2.0, 3.0, 4.0, 0.0]);
+    let err = simulate(&m, 0b1111, 0.0, x0, 10.0, &tight()).unwrap_err();
+    match err {
+        Error::IntersectionSliding { surfaces, at, .. } => {
+            assert_eq!(surfaces, [0, 1, 2]);
+            assert!((at.t - 4.0 / 0.9).abs() < 1e-8, "{at}");
+        }
+        e => panic!("{e}"),
+    }
 }
 
 #[test]

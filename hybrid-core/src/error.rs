@@ -107,13 +107,15 @@ pub enum Error {
         /// Where.
         at: At,
     },
-    /// Sliding on the intersection of two surfaces cannot go on: the motion reached a third
-    /// region surface (sliding on three or more surfaces at once is not implemented), or the
-    /// bilinear sliding field ceased to exist inside Filippov's set.
-    #[error("sliding on the intersection of surfaces {} and {} cannot go on ({reason}) at {at}", surfaces[0], surfaces[1])]
+    /// Sliding on the intersection of surfaces cannot go on: the motion reached a further
+    /// region surface while sliding on as many as the engine slides on at once (three), or
+    /// the method in use slides on one surface only.
+    #[error(
+        "sliding on the intersection of surfaces {surfaces:?} cannot go on ({reason}) at {at}"
+    )]
     IntersectionSliding {
-        /// The two surfaces slid along.
-        surfaces: [usize; 2],
+        /// The surfaces slid along.
+        surfaces: Vec<usize>,
         /// What ended it.
         reason: &'static str,
         /// Where.

@@ -1,51 +1,67 @@
-//! Filippov sliding on the intersection of two region surfaces (codimension 2).
+//! Filippov sliding on the intersection of `k` region surfaces (`2 ≤ k ≤ MAX_SURFACES`).
 //!
-//! Around the intersection of `h₀ = 0` and `h₁ = 0` lie four region modes with fields `f_c`,
-//! indexed by the corner `c = c₀ + 2c₁` (`cⱼ = 1` on the positive side of `hⱼ`). Filippov's
-//! set, the convex hull of the four fields, holds in general a whole segment of vectors
-//! tangent to both surfaces; the engine takes the **bilinear** combination of Dieci and Lopez
-//! (*Sliding motion on discontinuity surfaces of high co-dimension*, Numer. Math. 117, 2011):
-//!
-//! ```text
-//! v(λ) = (1 − λ₁)[(1 − λ₀) f₀ + λ₀ f₁] + λ₁[(1 − λ₀) f₂ + λ₀ f₃],   λ ∈ [0, 1]²,
-//! ```
-//!
-//! with `λ` chosen so that `v` is tangent to both surfaces, `gⱼ(λ) = dhⱼ/dt|v = 0`:
+//! Around the intersection of `h₀ = … = h_{k−1} = 0` lie `2ᵏ` region modes with fields `f_c`,
+//! indexed by the corner `c = Σⱼ cⱼ 2ʲ` (`cⱼ = 1` on the positive side of `hⱼ`, the surfaces in
+//! index order). Filippov's set, the convex hull of the fields, holds in general a whole
+//! family of vectors tangent to all surfaces; the engine takes the **multilinear**
+//! combination of Dieci and Lopez (*Sliding motion on discontinuity surfaces of high
+//! co-dimension*, Numer. Math. 117, 2011):
 //!
 //! ```text
-//! g₀ = (1 − λ₁) A + λ₁ B,   A = (1 − λ₀) n₀₀ + λ₀ n₀₁,   B = (1 − λ₀) n₀₂ + λ₀ n₀₃,
-//! g₁ = (1 − λ₁) C + λ₁ D,   C = (1 − λ₀) n₁₀ + λ₀ n₁₁,   D = (1 − λ₀) n₁₂ + λ₀ n₁₃,
+//! v(λ) = Σ_c w_c(λ) f_c,   w_c(λ) = Πⱼ (cⱼ λⱼ + (1 − cⱼ)(1 − λⱼ)),   λ ∈ [0, 1]ᵏ,
 //! ```
 //!
-//! `n_jc = dhⱼ/dt|f_c` the normal components. Eliminating `λ₁` leaves the quadratic
-//! `A D − B C = 0` in `λ₀`; `λ₁` follows from the better conditioned of `A/(A − B)` and
-//! `C/(C − D)`. For fields that decouple (one relay per surface) `v` is each relay's own
-//! Filippov sliding; on a face of the square (`λⱼ ∈ {0, 1}`) it is Filippov sliding on the
-//! other surface alone, which is how the motion ends: when `λⱼ` reaches 0 (or 1) the state
-//! leaves surface `j` to its negative (positive) side and slides on the other one.
+//! with `λ` chosen so that `v` is tangent to every surface, `gⱼ(λ) = Σ_c w_c(λ) n_jc = 0`,
+//! `n_jc = dhⱼ/dt|f_c` the normal components. For two surfaces (bilinear) this is solved in
+//! closed form: with `A = (1 − λ₀) n₀₀ + λ₀ n₀₁`, `B = (1 − λ₀) n₀₂ + λ₀ n₀₃` and `C`, `D` the
+//! same for `n₁`, `g₀ = (1 − λ₁) A + λ₁ B`, `g₁ = (1 − λ₁) C + λ₁ D`; eliminating `λ₁` leaves
+//! the quadratic `A D − B C = 0` in `λ₀`, and `λ₁` follows from the better conditioned of
+//! `A/(A − B)` and `C/(C − D)`. For three, Newton's method from the centre of the cube.
+//!
+//! For fields that decouple (one relay per surface) `v` is each relay's own Filippov sliding.
+//! On a face of the cube (`λⱼ ∈ {0, 1}`) it is the same construction on the other surfaces
+//! alone, which is how the motion ends: when `λⱼ` reaches 0 (or 1) the state leaves surface `j`
+//! to its negative (positive) side and slides on the others.
 
 use crate::error::{At, Error};
 use crate::model::{Model, State};
-use crate::sliding::at;
+use crate::sliding::{at, Exits};
 use crate::trajectory::{Motion, Stats};
 
-/// The four fields around an intersection and their normal components.
+/// The most region surfaces the engine slides on at once.
+pub const MAX_SURFACES: usize = 3;
+
+/// Corners around an intersection of [`MAX_SURFACES`] surfaces.
+pub(crate) const CORNERS: usize = 1 << MAX_SURFACES;
+
+/// Weights `λ` (the first `k` are used).
+pub(crate) type Weights = [f64; MAX_SURFACES];
+
+/// The fields around an intersection of `k` surfaces and their normal components.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Corner<const N: usize> {
-    /// `f[c]`, corner `c = c₀ + 2c₁`.
-    pub f: [State<N>; 4],
+    /// Number of surfaces.
+    pub k: usize,
+    /// `f[c]` for the corners `c < 2ᵏ`.
+    pub f: [State<N>; CORNERS],
     /// `n[j][c] = dhⱼ/dt` along `f[c]`.
-    pub n: [[f64; 4]; 2],
+    pub n: [[f64; CORNERS]; MAX_SURFACES],
 }
 
-/// Bilinear interpolation of four corner values at `λ`.
-fn bilinear<T>(v: [T; 4], l: [f64; 2]) -> T
-where
-    T: Copy + core::ops::Mul<f64, Output = T> + core::ops::Add<Output = T>,
-{
-    let low = v[0] * (1.0 - l[0]) + v[1] * l[0];
-    let high = v[2] * (1.0 - l[0]) + v[3] * l[0];
-    low * (1.0 - l[1]) + high * l[1]
+/// `w_c(λ)` over the first `k` weights.
+fn weight(c: usize, l: &Weights, k: usize) -> f64 {
+    (0..k)
+        .map(|j| if c >> j & 1 == 1 { l[j] } else { 1.0 - l[j] })
+        .product()
+}
+
+/// `∂w_c/∂λᵢ`.
+fn weight_slope(c: usize, i: usize, l: &Weights, k: usize) -> f64 {
+    let sign = if c >> i & 1 == 1 { 1.0 } else { -1.0 };
+    sign * (0..k)
+        .filter(|&j| j != i)
+        .map(|j| if c >> j & 1 == 1 { l[j] } else { 1.0 - l[j] })
+        .product::<f64>()
 }
 
 /// The real roots of `a λ² + b λ + c` (a degree lower when `a` is negligible), stably.
@@ -65,11 +81,66 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
     [Some(q / a), (q != 0.0).then(|| c / q)]
 }
 
+/// Solves the `k × k` system `m x = r` (`k ≤ 3`) by Gaussian elimination with partial
+/// pivoting; `None` when it is singular.
+fn solve(mut m: [[f64; MAX_SURFACES]; MAX_SURFACES], mut r: Weights, k: usize) -> Option<Weights> {
+    for col in 0..k {
+        let pivot = (col..k).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
+        if m[pivot][col] == 0.0 || !m[pivot][col].is_finite() {
+            return None;
+        }
+        m.swap(col, pivot);
+        r.swap(col, pivot);
+        let (pivot_row, pivot_r) = (m[col], r[col]);
+        for (row, rr) in m.iter_mut().zip(r.iter_mut()).take(k).skip(col + 1) {
+            let f = row[col] / pivot_row[col];
+            for (v, p) in row.iter_mut().zip(&pivot_row).take(k).skip(col) {
+                *v -= f * p;
+            }
+            *rr -= f * pivot_r;
+        }
+    }
+    let mut x = [0.0; MAX_SURFACES];
+    for row in (0..k).rev() {
+        let s: f64 = (row + 1..k).map(|c| m[row][c] * x[c]).sum();
+        x[row] = (r[row] - s) / m[row][row];
+    }
+    Some(x)
+}
+
 impl<const N: usize> Corner<N> {
-    /// `(A, B, C, D)` of the module docs at `λ₀`.
+    fn corners(&self) -> usize {
+        1 << self.k
+    }
+
+    /// `gⱼ(λ)` for `j < k`.
+    fn tangency(&self, l: &Weights) -> Weights {
+        let mut g = [0.0; MAX_SURFACES];
+        for (j, gj) in g.iter_mut().enumerate().take(self.k) {
+            *gj = (0..self.corners())
+                .map(|c| weight(c, l, self.k) * self.n[j][c])
+                .sum();
+        }
+        g
+    }
+
+    /// `∂gⱼ/∂λᵢ`.
+    fn jacobian(&self, l: &Weights) -> [[f64; MAX_SURFACES]; MAX_SURFACES] {
+        let mut m = [[0.0; MAX_SURFACES]; MAX_SURFACES];
+        for (j, row) in m.iter_mut().enumerate().take(self.k) {
+            for (i, mji) in row.iter_mut().enumerate().take(self.k) {
+                *mji = (0..self.corners())
+                    .map(|c| weight_slope(c, i, l, self.k) * self.n[j][c])
+                    .sum();
+            }
+        }
+        m
+    }
+
+    /// `(A, B, C, D)` of the module docs at `λ₀` (two surfaces).
     fn edges(&self, l0: f64) -> [f64; 4] {
         let lerp = |x: f64, y: f64| (1.0 - l0) * x + l0 * y;
-        let [n0, n1] = self.n;
+        let [n0, n1, _] = self.n;
         [
             lerp(n0[0], n0[1]),
             lerp(n0[2], n0[3]),
@@ -89,10 +160,9 @@ impl<const N: usize> Corner<N> {
         (den != 0.0).then(|| num / den)
     }
 
-    /// The weights `λ` of the sliding field: the real solution of `g(λ) = 0` nearest to the
-    /// unit square (unclamped), or `None` when there is none.
-    pub fn weights(&self) -> Option<[f64; 2]> {
-        let [n0, n1] = self.n;
+    /// Two surfaces: the real solution of the quadratic nearest to the unit square.
+    fn bilinear_weights(&self) -> Option<Weights> {
+        let [n0, n1, _] = self.n;
         // A D − B C with A = a0 + a1 λ₀, … (coefficients of λ₀⁰ and λ₀¹).
         let (a0, a1) = (n0[0], n0[1] - n0[0]);
         let (b0, b1) = (n0[2], n0[3] - n0[2]);
@@ -101,70 +171,106 @@ impl<const N: usize> Corner<N> {
         let qa = a1 * d1 - b1 * c1;
         let qb = a0 * d1 + a1 * d0 - b0 * c1 - b1 * c0;
         let qc = a0 * d0 - b0 * c0;
-        let outside = |l: &[f64; 2]| {
-            l.iter()
-                .map(|&v| (-v).max(v - 1.0).max(0.0))
-                .fold(0.0, f64::max)
-        };
         quadratic_roots(qa, qb, qc)
             .into_iter()
             .flatten()
-            .filter_map(|l0| self.second(l0).map(|l1| [l0, l1]))
-            .min_by(|p, q| outside(p).total_cmp(&outside(q)))
+            .filter_map(|l0| self.second(l0).map(|l1| [l0, l1, 0.0]))
+            .min_by(|p, q| outside(p, 2).total_cmp(&outside(q, 2)))
     }
 
-    /// Exit functions `[λ₀, 1 − λ₀, λ₁, 1 − λ₁]`, all positive while the sliding lasts; `−1`
-    /// each when there is no solution at all.
-    pub fn exits(&self) -> [f64; 4] {
-        match self.weights() {
-            Some([l0, l1]) => [l0, 1.0 - l0, l1, 1.0 - l1],
-            None => [-1.0; 4],
+    /// Three surfaces: Newton's method on `g(λ) = 0` from the centre of the cube, accepted when
+    /// `|g|` falls to `1e-12` of the largest normal component.
+    fn newton_weights(&self) -> Option<Weights> {
+        let scale = self.n[..self.k]
+            .iter()
+            .flat_map(|row| row[..self.corners()].iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut l = [0.5; MAX_SURFACES];
+        for _ in 0..50 {
+            let g = self.tangency(&l);
+            if g[..self.k].iter().all(|v| v.abs() <= 1e-12 * scale) {
+                return Some(l);
+            }
+            let step = solve(self.jacobian(&l), g, self.k)?;
+            for j in 0..self.k {
+                l[j] -= step[j];
+            }
+            if !l.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+        }
+        None
+    }
+
+    /// The weights `λ` of the sliding field (unclamped), or `None` when there is no solution
+    /// (or, for three surfaces, Newton's method does not find one).
+    pub fn weights(&self) -> Option<Weights> {
+        match self.k {
+            2 => self.bilinear_weights(),
+            _ => self.newton_weights(),
         }
     }
 
-    /// The sliding velocity `v(λ)` with `λ` clamped to the unit square (so that stage points of
+    /// Whether the weights exist and lie in the unit cube within `1e-9`.
+    pub fn inside(&self) -> bool {
+        self.weights().is_some_and(|l| outside(&l, self.k) <= 1e-9)
+    }
+
+    /// Exit functions `[λ₀, 1 − λ₀, λ₁, 1 − λ₁, …]`, all positive while the sliding lasts
+    /// (`+∞` past the `k` surfaces); `−1` each when there is no solution at all.
+    pub fn exits(&self) -> Exits {
+        let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+        let l = self.weights();
+        for j in 0..self.k {
+            (e[2 * j], e[2 * j + 1]) = match l {
+                Some(l) => (l[j], 1.0 - l[j]),
+                None => (-1.0, -1.0),
+            };
+        }
+        e
+    }
+
+    /// The sliding velocity `v(λ)` with `λ` clamped to the unit cube (so that stage points of
     /// a step that overshoots the end of the sliding still see a field of Filippov's set).
     pub fn velocity(&self) -> State<N> {
-        let l = self.weights().unwrap_or([0.5, 0.5]);
-        bilinear(self.f, [l[0].clamp(0.0, 1.0), l[1].clamp(0.0, 1.0)])
+        let l = self
+            .weights()
+            .unwrap_or([0.5; MAX_SURFACES])
+            .map(|v| v.clamp(0.0, 1.0));
+        (0..self.corners()).fold(State::zeros(), |v, c| v + self.f[c] * weight(c, &l, self.k))
     }
 
-    /// The Newton correction `δx` that puts the state back on both surfaces to first order,
-    /// moving within Filippov's set: `δx = −[∂v/∂λ₀ ∂v/∂λ₁] M⁻¹ h`, `M = ∂g/∂λ` (`∇hⱼ · ∂v/∂λₖ`),
-    /// for surface values `h`. `None` when `M` is singular.
-    pub fn correction(&self, h: [f64; 2]) -> Option<State<N>> {
+    /// The Newton correction `δx` that puts the state back on all surfaces to first order,
+    /// moving within Filippov's set: `δx = [∂v/∂λ₀ … ∂v/∂λ_{k−1}] μ`, `M μ = −h`,
+    /// `M = ∂g/∂λ` (`∇hⱼ · ∂v/∂λᵢ`), for surface values `h`. `None` when `M` is singular.
+    pub fn correction(&self, h: &Weights) -> Option<State<N>> {
         let l = self.weights()?;
-        let dv = |v: [State<N>; 4]| {
-            (
-                (v[1] - v[0]) * (1.0 - l[1]) + (v[3] - v[2]) * l[1],
-                (v[2] * (1.0 - l[0]) + v[3] * l[0]) - (v[0] * (1.0 - l[0]) + v[1] * l[0]),
-            )
-        };
-        let (d0, d1) = dv(self.f);
-        let dg = |n: [f64; 4]| {
-            (
-                (n[1] - n[0]) * (1.0 - l[1]) + (n[3] - n[2]) * l[1],
-                (n[2] * (1.0 - l[0]) + n[3] * l[0]) - (n[0] * (1.0 - l[0]) + n[1] * l[0]),
-            )
-        };
-        let (m00, m01) = dg(self.n[0]);
-        let (m10, m11) = dg(self.n[1]);
-        let det = m00 * m11 - m01 * m10;
-        if det == 0.0 || !det.is_finite() {
-            return None;
+        let mu = solve(self.jacobian(&l), h.map(|v| -v), self.k)?;
+        let mut dx = State::<N>::zeros();
+        for (i, m) in mu.iter().enumerate().take(self.k) {
+            for c in 0..self.corners() {
+                dx += self.f[c] * (weight_slope(c, i, &l, self.k) * m);
+            }
         }
-        let mu0 = -(m11 * h[0] - m01 * h[1]) / det;
-        let mu1 = -(-m10 * h[0] + m00 * h[1]) / det;
-        Some(d0 * mu0 + d1 * mu1)
+        Some(dx)
     }
 }
 
-/// The four fields and eight normal components at `(t, x)` around the intersection of
-/// `surfaces`, counted and checked for finiteness (an error names the corner's mode).
+/// How far the first `k` weights lie outside the unit cube (0 inside).
+fn outside(l: &Weights, k: usize) -> f64 {
+    l[..k]
+        .iter()
+        .map(|&v| (-v).max(v - 1.0).max(0.0))
+        .fold(0.0, f64::max)
+}
+
+/// The fields and normal components at `(t, x)` around the intersection of `surfaces`
+/// (`modes[c]` at corner `c`), counted and checked for finiteness (an error names the
+/// corner's mode).
 pub(crate) fn corner_point<Md, const N: usize, const S: usize>(
     model: &Md,
-    surfaces: [usize; 2],
-    modes: [Md::Mode; 4],
+    surfaces: &[usize],
+    modes: &[Md::Mode],
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
@@ -173,79 +279,129 @@ where
     Md: Model<N, S>,
 {
     let here = |m: Md::Mode| -> At { at(t, &Motion::Mode(m), x) };
-    let mut f = [State::<N>::zeros(); 4];
-    let mut n = [[0.0; 4]; 2];
-    for c in 0..4 {
-        f[c] = model.field(modes[c], t, x);
+    let k = surfaces.len();
+    let mut f = [State::<N>::zeros(); CORNERS];
+    let mut n = [[0.0; CORNERS]; MAX_SURFACES];
+    for (c, &mode) in modes.iter().enumerate().take(1 << k) {
+        f[c] = model.field(mode, t, x);
         if !f[c].iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFiniteField(here(modes[c])));
+            return Err(Error::NonFiniteField(here(mode)));
         }
-        for j in 0..2 {
-            n[j][c] = model.surface_rate(surfaces[j], t, x, &f[c]);
+        for (j, &surface) in surfaces.iter().enumerate() {
+            n[j][c] = model.surface_rate(surface, t, x, &f[c]);
             if !n[j][c].is_finite() {
                 return Err(Error::NonFiniteSurface {
-                    surface: surfaces[j],
-                    at: here(modes[c]),
+                    surface,
+                    at: here(mode),
                 });
             }
         }
     }
-    stats.field_evaluations += 4;
-    stats.surface_evaluations += 8;
-    Ok(Corner { f, n })
+    stats.field_evaluations += 1 << k;
+    stats.surface_evaluations += k << k;
+    Ok(Corner { k, f, n })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::vector;
+    use nalgebra::{vector, SVector};
 
-    /// Two decoupled relays `x' = −sign(x) + a`, `y' = −sign(y) + b`: each slides on its own,
-    /// `λ₀ = (1 + a)/2`, `λ₁ = (1 + b)/2`, `v = 0`.
+    /// `k` decoupled relays `xⱼ' = −sign(xⱼ) + dⱼ` in `k` dimensions.
+    fn relays<const K: usize>(d: [f64; K]) -> Corner<K> {
+        let mut f = [SVector::<f64, K>::zeros(); CORNERS];
+        let mut n = [[0.0; CORNERS]; MAX_SURFACES];
+        for (c, fc) in f.iter_mut().enumerate().take(1 << K) {
+            *fc = SVector::<f64, K>::from_fn(|j, _| {
+                let sign = if c >> j & 1 == 1 { 1.0 } else { -1.0 };
+                -sign + d[j]
+            });
+            for j in 0..K {
+                n[j][c] = fc[j];
+            }
+        }
+        Corner { k: K, f, n }
+    }
+
+    /// Decoupled relays: each slides on its own, `λⱼ = (1 + dⱼ)/2`, `v = 0`.
     #[test]
     fn decoupled_relays_give_each_relay_its_own_sliding() {
-        let (a, b) = (0.5, -0.3);
-        let f = |c: usize| {
-            let sx = if c & 1 == 1 { -1.0 } else { 1.0 };
-            let sy = if c & 2 == 2 { -1.0 } else { 1.0 };
-            vector![sx + a, sy + b]
-        };
-        let fs = [f(0), f(1), f(2), f(3)];
-        let corner = Corner {
-            f: fs,
-            n: [fs.map(|v| v[0]), fs.map(|v| v[1])],
-        };
-        let [l0, l1] = corner.weights().unwrap();
+        let two = relays([0.5, -0.3]);
+        let l = two.weights().unwrap();
         assert!(
-            (l0 - 0.75).abs() < 1e-15 && (l1 - 0.35).abs() < 1e-15,
-            "{l0} {l1}"
+            (l[0] - 0.75).abs() < 1e-15 && (l[1] - 0.35).abs() < 1e-15,
+            "{l:?}"
         );
-        assert!(corner.velocity().amax() < 1e-15);
+        assert!(two.velocity().amax() < 1e-15);
         // The correction returns a displaced state to both surfaces at once (linear fields).
-        let dx = corner.correction([0.01, -0.02]).unwrap();
+        let dx = two.correction(&[0.01, -0.02, 0.0]).unwrap();
         assert!(
             (dx[0] + 0.01).abs() < 1e-15 && (dx[1] - 0.02).abs() < 1e-15,
             "{dx}"
         );
+
+        let three = relays([0.5, -0.3, 0.2]);
+        let l = three.weights().unwrap();
+        for (lj, dj) in l.iter().zip([0.5, -0.3, 0.2]) {
+            assert!((lj - (1.0 + dj) / 2.0).abs() < 1e-14, "{l:?}");
+        }
+        assert!(three.velocity().amax() < 1e-14);
+        let dx = three.correction(&[0.01, -0.02, 0.03]).unwrap();
+        assert!((dx - vector![-0.01, 0.02, -0.03]).amax() < 1e-15, "{dx}");
+        assert_eq!(three.exits()[5], 1.0 - l[2]);
     }
 
-    /// A coupled case solved by hand: the velocity found is tangent to both surfaces.
+    /// Coupled cases: the velocity found is tangent to every surface.
     #[test]
-    fn coupled_fields_give_a_velocity_tangent_to_both_surfaces() {
-        let fs = [
+    fn coupled_fields_give_a_velocity_tangent_to_all_surfaces() {
+        let mut f = [SVector::<f64, 3>::zeros(); CORNERS];
+        f[..4].copy_from_slice(&[
             vector![1.0, 0.7, 0.2],
             vector![-0.8, 1.1, -0.4],
             vector![1.3, -0.9, 0.5],
             vector![-0.6, -1.2, 0.1],
-        ];
+        ]);
         // h₀ = x₀ + 0.2 x₂, h₁ = x₁ − 0.1 x₀.
-        let n0 = fs.map(|v| v[0] + 0.2 * v[2]);
-        let n1 = fs.map(|v| v[1] - 0.1 * v[0]);
-        let corner = Corner { f: fs, n: [n0, n1] };
-        let l = corner.weights().unwrap();
-        assert!(l.iter().all(|&v| (0.0..=1.0).contains(&v)), "{l:?}");
-        let v = corner.velocity();
-        assert!((v[0] + 0.2 * v[2]).abs() < 1e-15 && (v[1] - 0.1 * v[0]).abs() < 1e-15);
+        let rates = |f: &[SVector<f64, 3>; CORNERS], g: &dyn Fn(&SVector<f64, 3>) -> f64| {
+            let mut r = [0.0; CORNERS];
+            for (rc, fc) in r.iter_mut().zip(f) {
+                *rc = g(fc);
+            }
+            r
+        };
+        let h0 = |v: &SVector<f64, 3>| v[0] + 0.2 * v[2];
+        let h1 = |v: &SVector<f64, 3>| v[1] - 0.1 * v[0];
+        let two = Corner {
+            k: 2,
+            f,
+            n: [rates(&f, &h0), rates(&f, &h1), [0.0; CORNERS]],
+        };
+        assert!(two.inside());
+        let v = two.velocity();
+        assert!(h0(&v).abs() < 1e-15 && h1(&v).abs() < 1e-15);
+
+        // Three relays coupled through the other relays' signs.
+        let mut f3 = [SVector::<f64, 3>::zeros(); CORNERS];
+        for (c, fc) in f3.iter_mut().enumerate() {
+            let s = |j: usize| if c >> j & 1 == 1 { 1.0 } else { -1.0 };
+            *fc = vector![
+                -s(0) + 0.3 + 0.2 * s(1) - 0.1 * s(2),
+                -s(1) - 0.2 + 0.15 * s(0) * s(2),
+                -s(2) + 0.1 - 0.25 * s(0)
+            ];
+        }
+        let h2 = |v: &SVector<f64, 3>| v[2];
+        let three = Corner {
+            k: 3,
+            f: f3,
+            n: [
+                rates(&f3, &|v| v[0]),
+                rates(&f3, &|v| v[1]),
+                rates(&f3, &h2),
+            ],
+        };
+        assert!(three.inside(), "{:?}", three.weights());
+        assert!(three.velocity().amax() < 1e-12, "{}", three.velocity());
     }
 
     #[test]
@@ -256,5 +412,15 @@ mod tests {
         assert!((small - 1e-9).abs() < 1e-24, "{small}");
         assert_eq!(quadratic_roots(0.0, 2.0, -1.0), [Some(0.5), None]);
         assert_eq!(quadratic_roots(1.0, 0.0, 1.0), [None, None]);
+    }
+
+    #[test]
+    fn small_systems_are_solved_with_pivoting() {
+        let m = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]];
+        let x = solve(m, [5.0, 3.0, 6.0], 3).unwrap();
+        // 2y + z = 5, x + y = 3, 3x + z = 6 → x = 1.4, y = 1.6, z = 1.8.
+        assert!((x[0] - 1.4).abs() < 1e-14 && (x[1] - 1.6).abs() < 1e-14);
+        assert!((x[2] - 1.8).abs() < 1e-14);
+        assert!(solve([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0; 3]], [1.0; 3], 2).is_none());
     }
 }

@@ -27,13 +27,13 @@
 //! engine slides along the guard with the flow-then-reset limit `v = ∂R/∂t + DR·f` until the
 //! field stops pressing (see [`Motion::Constrained`]).
 //!
-//! Sliding on a region surface that reaches a second one, when the modes beyond the second
-//! surface slide back to it, continues on the **intersection** of the two (codimension 2) with
-//! the bilinear combination of the four fields around it that is tangent to both (Dieci and
-//! Lopez; see [`Motion::Intersection`]), until a weight reaches 0 or 1 and the state slides
-//! on one surface again. A third region surface reached on an intersection is an
-//! [`Error::IntersectionSliding`]: sliding on three or more surfaces at once is not
-//! implemented.
+//! Sliding on a region surface (or on the intersection of two) that reaches a further one,
+//! when the modes beyond it slide back to it, continues on the **intersection** (codimension 2
+//! or 3) with the multilinear combination of the fields around it that is tangent to all the
+//! surfaces (Dieci and Lopez; see [`Motion::Intersection`]), until a weight reaches 0 or 1
+//! and the state leaves one of the surfaces. A fourth region surface reached on a triple
+//! intersection is an [`Error::IntersectionSliding`]: sliding on four or more surfaces at once
+//! is not implemented.
 //!
 //! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
 //! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.

@@ -25,11 +25,12 @@
 //! lasts while `f` keeps pressing into the guard.
 
 use crate::error::{At, Error};
-use crate::intersection::corner_point;
+use crate::intersection::{corner_point, MAX_SURFACES};
 use crate::model::{Direction, FilippovPoint, Model, State, Transition, EPS_CBRT, EPS_QUARTER};
 
-/// Values of the exit functions of a sliding motion (at most four are in use).
-pub(crate) type Exits = [f64; 4];
+/// Values of the exit functions of a sliding motion (two per surface slid along; `+∞` where
+/// unused).
+pub(crate) type Exits = [f64; 2 * MAX_SURFACES];
 use crate::trajectory::{Motion, Stats};
 
 /// `At` for an error report.
@@ -294,9 +295,13 @@ where
             Ok((v, Some(end)))
         }
         Motion::Intersection {
-            surfaces, modes, ..
+            surfaces,
+            count,
+            modes,
+            ..
         } => {
-            let v = corner_point(model, surfaces, modes, t, x, stats)?.velocity();
+            let k = usize::from(count);
+            let v = corner_point(model, &surfaces[..k], &modes[..1 << k], t, x, stats)?.velocity();
             if v.iter().all(|c| c.is_finite()) {
                 Ok((v, None))
             } else {
@@ -337,7 +342,9 @@ where
 /// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
 pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovEnd<N>) -> Exits {
     let s = f64::from(alpha_side);
-    [-s * p.na, s * p.nb, f64::INFINITY, f64::INFINITY]
+    let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+    (e[0], e[1]) = (-s * p.na, s * p.nb);
+    e
 }
 
 /// Exit values of `motion` at `(t, x)`, from `point` when it was evaluated there.
@@ -383,10 +390,16 @@ where
     Md: Model<N, S>,
 {
     match motion {
-        Motion::Mode(_) => Ok([f64::INFINITY; 4]),
+        Motion::Mode(_) => Ok([f64::INFINITY; 2 * MAX_SURFACES]),
         Motion::Intersection {
-            surfaces, modes, ..
-        } => Ok(corner_point(model, surfaces, modes, t, x, stats)?.exits()),
+            surfaces,
+            count,
+            modes,
+            ..
+        } => {
+            let k = usize::from(count);
+            Ok(corner_point(model, &surfaces[..k], &modes[..1 << k], t, x, stats)?.exits())
+        }
         Motion::Filippov {
             surface,
             alpha,
@@ -411,12 +424,9 @@ where
                 let f = mode_field(model, mode, t, x, stats)?;
                 rate(model, mode, surface, t, x, &f, stats)?
             };
-            Ok([
-                f64::from(direction) * r,
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-            ])
+            let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+            e[0] = f64::from(direction) * r;
+            Ok(e)
         }
     }
 }

@@ -23,15 +23,17 @@ pub enum Motion<M> {
         /// Sign of `h` in `alpha`'s region.
         alpha_side: i8,
     },
-    /// Filippov sliding on the intersection of two region surfaces (codimension 2), with the
-    /// bilinear combination `v = Σ_c w_c(λ) f_c` of the four region modes around it that is
-    /// tangent to both surfaces (Dieci and Lopez; see the crate docs).
+    /// Filippov sliding on the intersection of `count` region surfaces (2 or 3: codimension
+    /// 2 or 3), with the multilinear combination `v = Σ_c w_c(λ) f_c` of the `2^count` region
+    /// modes around it that is tangent to all of them (Dieci and Lopez; see the crate docs).
     Intersection {
-        /// The two surfaces, lower index first.
-        surfaces: [usize; 2],
-        /// The region modes around the intersection: `modes[c₀ + 2c₁]` lies on the positive
-        /// side of `surfaces[j]` where `cⱼ = 1`.
-        modes: [M; 4],
+        /// The surfaces, in increasing index (the first `count` are used).
+        surfaces: [usize; 3],
+        /// How many surfaces.
+        count: u8,
+        /// The region modes around the intersection: `modes[Σⱼ cⱼ 2ʲ]` lies on the positive
+        /// side of `surfaces[j]` where `cⱼ = 1` (the first `2^count` are used).
+        modes: [M; 8],
         /// Index into `modes` of the mode the motion was entered from, whose watch filters
         /// apply to the other surfaces.
         entered: u8,
@@ -78,7 +80,9 @@ impl<M: Copy> Motion<M> {
     /// Whether the motion slides along surface `i`.
     pub fn slides_on(&self, i: usize) -> bool {
         match *self {
-            Motion::Intersection { surfaces, .. } => surfaces.contains(&i),
+            Motion::Intersection {
+                surfaces, count, ..
+            } => surfaces[..usize::from(count)].contains(&i),
             _ => self.sliding_surface() == Some(i),
         }
     }
@@ -100,12 +104,22 @@ impl<M: Debug> Display for Motion<M> {
                 ..
             } => write!(f, "sliding({alpha:?}|{beta:?} on {surface})"),
             Motion::Intersection {
-                surfaces, modes, ..
-            } => write!(
-                f,
-                "sliding({:?}|{:?}|{:?}|{:?} on {}&{})",
-                modes[0], modes[1], modes[2], modes[3], surfaces[0], surfaces[1]
-            ),
+                surfaces,
+                count,
+                modes,
+                ..
+            } => {
+                let k = usize::from(*count);
+                f.write_str("sliding(")?;
+                for (c, m) in modes[..1 << k].iter().enumerate() {
+                    write!(f, "{}{m:?}", if c == 0 { "" } else { "|" })?;
+                }
+                f.write_str(" on ")?;
+                for (j, s) in surfaces[..k].iter().enumerate() {
+                    write!(f, "{}{s}", if j == 0 { "" } else { "&" })?;
+                }
+                f.write_str(")")
+            }
             Motion::Constrained { surface, mode, .. } => {
                 write!(f, "constrained({mode:?} on {surface})")
             }

@@ -3,7 +3,7 @@
 
 use super::{Engine, Watched};
 use crate::error::Error;
-use crate::intersection::corner_point;
+use crate::intersection::{corner_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
@@ -202,7 +202,7 @@ where
             .map(Watched::Surface)
             .into_iter()
             .chain((0..S).filter(|&i| Some(i) != first).map(Watched::Surface))
-            .chain((0..4).map(Watched::Exit));
+            .chain((0..2 * MAX_SURFACES).map(Watched::Exit));
         for w in candidates {
             let (g0, g1, side, excursion, dir) = match w {
                 Watched::Surface(i) => {
@@ -405,20 +405,26 @@ where
                 Ok(moved)
             }
             Motion::Intersection {
-                surfaces, modes, ..
+                surfaces,
+                count,
+                modes,
+                ..
             } => {
+                let k = usize::from(count);
                 let mut moved = false;
                 for _ in 0..2 {
-                    let h = [
-                        self.surface_here(surfaces[0])?,
-                        self.surface_here(surfaces[1])?,
-                    ];
-                    if h == [0.0; 2] {
+                    let mut h = [0.0; MAX_SURFACES];
+                    for (hj, &s) in h.iter_mut().zip(&surfaces[..k]) {
+                        *hj = self.surface_here(s)?;
+                    }
+                    if h.iter().all(|&v| v == 0.0) {
                         break;
                     }
                     let (t, x) = (self.t, self.x);
-                    let c = corner_point(self.model, surfaces, modes, t, &x, &mut self.stats)?;
-                    let Some(dx) = c.correction(h) else { break };
+                    let stats = &mut self.stats;
+                    let c =
+                        corner_point(self.model, &surfaces[..k], &modes[..1 << k], t, &x, stats)?;
+                    let Some(dx) = c.correction(&h) else { break };
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
                     if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
                         break;
@@ -463,23 +469,44 @@ where
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
             Motion::Intersection {
-                surfaces, modes, ..
+                surfaces,
+                count,
+                modes,
+                entered,
             } => {
                 // λⱼ reached 0 (even k) or 1 (odd k): the state leaves surface j to that side
-                // and slides on the other surface between the two modes on that side.
+                // and slides on the others between the modes on that side.
                 let (j, side) = (k / 2, k % 2);
-                let pick = |other: usize| {
-                    let bit = |surface: usize, b: usize| if surface == 0 { b } else { 2 * b };
-                    modes[bit(j, side) + bit(1 - j, other)]
-                };
-                self.motion = Motion::Filippov {
-                    surface: surfaces[1 - j],
-                    alpha: pick(0),
-                    beta: pick(1),
-                    alpha_side: -1,
+                let count = usize::from(count);
+                // The corners on that side of surface j, with bit j taken out of the index.
+                let keep = |c: usize| (c & ((1 << j) - 1)) | ((c >> (j + 1)) << j);
+                let spread = |c: usize| (c & ((1 << j) - 1)) | (side << j) | ((c >> j) << (j + 1));
+                let rest: Vec<usize> = (0..count)
+                    .filter(|&i| i != j)
+                    .map(|i| surfaces[i])
+                    .collect();
+                self.motion = if count == 2 {
+                    Motion::Filippov {
+                        surface: rest[0],
+                        alpha: modes[spread(0)],
+                        beta: modes[spread(1)],
+                        alpha_side: -1,
+                    }
+                } else {
+                    let mut next = [modes[0]; CORNERS];
+                    for (c, m) in next.iter_mut().enumerate().take(1 << (count - 1)) {
+                        *m = modes[spread(c)];
+                    }
+                    let mut kept = [0; MAX_SURFACES];
+                    kept[..count - 1].copy_from_slice(&rest);
+                    Motion::Intersection {
+                        surfaces: kept,
+                        count: (count - 1) as u8,
+                        modes: next,
+                        entered: keep(usize::from(entered)) as u8,
+                    }
                 };
                 self.sides[surfaces[j]] = if side == 1 { 1 } else { -1 };
-                self.sides[surfaces[1 - j]] = -1;
                 return self.log(surfaces[j], EventKind::SlidingEnd, before);
             }
             Motion::Filippov {

@@ -146,7 +146,7 @@ impl Controller {
 enum Watched {
     /// Switching function `i`.
     Surface(usize),
-    /// Exit function `k` (0 to 3) of the sliding motion.
+    /// Exit function `k` of the sliding motion (two per surface slid along).
     Exit(usize),
 }
 
@@ -214,7 +214,7 @@ where
             sides: [0; S],
             hs: [0.0; S],
             rates: [0.0; S],
-            exits: [f64::INFINITY; 4],
+            exits: [f64::INFINITY; 2 * crate::intersection::MAX_SURFACES],
             stats: Stats::default(),
             steps: Vec::new(),
             outputs: Vec::new(),

@@ -55,10 +55,12 @@ where
                     Ok(pa + (pb - pa) * (0.5 * (lo + hi)))
                 }
             }
-            Motion::Intersection { surfaces, .. } => {
+            Motion::Intersection {
+                surfaces, count, ..
+            } => {
                 // Not entered with this method (see `Engine::cross`).
                 return Err(Error::IntersectionSliding {
-                    surfaces,
+                    surfaces: surfaces[..usize::from(count)].to_vec(),
                     reason: "the seed's algorithm slides on one surface at a time",
                     at: self.here(),
                 });

@@ -4,7 +4,7 @@
 
 use super::Engine;
 use crate::error::Error;
-use crate::intersection::corner_point;
+use crate::intersection::{corner_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
 use crate::sliding::{
@@ -29,23 +29,32 @@ where
         if let Transition::Switch(next) = transition {
             let motion = self.motion;
             match motion {
-                Motion::Filippov {
-                    surface,
-                    alpha,
-                    beta,
-                    alpha_side,
-                } if self.opt.sliding == SlidingMethod::Filippov
-                    && next != alpha
-                    && self.enter_intersection(i, d, surface, [alpha, beta], alpha_side)? =>
+                Motion::Filippov { alpha, .. }
+                    if self.opt.sliding == SlidingMethod::Filippov
+                        && next != alpha
+                        && self.enter_intersection(i, d)? =>
                 {
                     return Ok(());
                 }
-                Motion::Intersection { surfaces, .. } => {
+                Motion::Intersection { count, .. }
+                    if usize::from(count) < MAX_SURFACES && self.enter_intersection(i, d)? =>
+                {
+                    return Ok(());
+                }
+                Motion::Intersection {
+                    surfaces, count, ..
+                } => {
+                    let reason = if usize::from(count) < MAX_SURFACES {
+                        "a further region surface is reached and the modes beyond it do not \
+                         slide back to it"
+                    } else {
+                        "a fourth region surface is reached"
+                    };
                     return Err(Error::IntersectionSliding {
-                        surfaces,
-                        reason: "a third region surface is reached",
+                        surfaces: surfaces[..usize::from(count)].to_vec(),
+                        reason,
                         at: self.here(),
-                    })
+                    });
                 }
                 _ => {}
             }
@@ -83,80 +92,123 @@ where
         }
     }
 
-    /// Sliding on surface `s` between `alpha` (on the `alpha_side` of `s`) and `beta`, the state
-    /// reaches region surface `j` in direction `d` (`modes = [alpha, beta]`). The state is trapped on the intersection when on the
-    /// far side of `j` both modes press into `s` too and their sliding motion on `s` returns
-    /// to `j`; it then slides on the intersection with the bilinear field, provided its
-    /// weights `λ` lie in the unit square (within `1e-9`). Returns whether it does.
-    fn enter_intersection(
-        &mut self,
-        j: usize,
-        d: Direction,
-        s: usize,
-        modes: [Md::Mode; 2],
-        alpha_side: i8,
-    ) -> Result<bool, Error> {
-        let [alpha, beta] = modes;
+    /// Sliding on a set of region surfaces (one, or the intersection of several), the state
+    /// reaches region surface `j` in direction `d`. It is trapped on the intersection with `j`
+    /// when the modes beyond `j` slide on the same set too and their sliding motion returns to
+    /// `j`; it then slides on the intersection with the multilinear field, provided its
+    /// weights `λ` lie in the unit cube (within `1e-9`). Returns whether it does.
+    fn enter_intersection(&mut self, j: usize, d: Direction) -> Result<bool, Error> {
+        // The current set: its surfaces and the modes at its corners (bit i of the corner
+        // index set on the positive side of surfaces[i]), and the corner of the base mode.
+        let mut surfaces = [0; MAX_SURFACES];
+        let mut near = [self.motion.base_mode(); CORNERS];
+        let (k, entered) = match self.motion {
+            Motion::Filippov {
+                surface,
+                alpha,
+                beta,
+                alpha_side,
+            } => {
+                surfaces[0] = surface;
+                let a = usize::from(alpha_side > 0);
+                near[a] = alpha;
+                near[1 - a] = beta;
+                (1, a)
+            }
+            Motion::Intersection {
+                surfaces: s,
+                count,
+                modes,
+                entered,
+            } => {
+                surfaces = s;
+                near = modes;
+                (usize::from(count), usize::from(entered))
+            }
+            _ => return Ok(false),
+        };
+        if k >= MAX_SURFACES || surfaces[..k].contains(&j) {
+            return Ok(false);
+        }
         let (t, x) = (self.t, self.x);
-        // The modes across `j`, asked at points just off `s` on each mode's own side (back
-        // along its field, which presses into `s`): on `s` itself a model that finds regions
-        // by the signs of the other surfaces could answer for either side.
-        let mut across = |m: Md::Mode| -> Result<Option<Md::Mode>, Error> {
+        // The modes across `j`, asked at points just off the surfaces on each mode's own side
+        // (back along its field): on a surface itself a model that finds regions by the signs
+        // of the other surfaces could answer for either side.
+        let mut far = near;
+        for c in 0..1 << k {
+            let m = near[c];
             let f = mode_field(self.model, m, t, &x, &mut self.stats)?;
             let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
-            Ok(match self.model.transition(m, j, d, t, &(x - f * tau)) {
-                Transition::Switch(next) if next != m => Some(next),
-                _ => None,
-            })
+            far[c] = match self.model.transition(m, j, d, t, &(x - f * tau)) {
+                Transition::Switch(next) if next != m => next,
+                _ => return Ok(false),
+            };
+        }
+        // Beyond `j` the same set must slide, and that sliding must come back to `j`.
+        let back = if k == 1 {
+            let p = filippov_point_checked(
+                self.model,
+                surfaces[0],
+                far[0],
+                far[1],
+                t,
+                &x,
+                &mut self.stats,
+            )?;
+            if !(p.na > 0.0 && p.nb < 0.0) {
+                return Ok(false);
+            }
+            p.velocity()
+        } else {
+            let p = corner_point(
+                self.model,
+                &surfaces[..k],
+                &far[..1 << k],
+                t,
+                &x,
+                &mut self.stats,
+            )?;
+            if !p.inside() {
+                return Ok(false);
+            }
+            p.velocity()
         };
-        let (Some(alpha2), Some(beta2)) = (across(alpha)?, across(beta)?) else {
-            return Ok(false);
-        };
-        let far = filippov_point_checked(self.model, s, alpha2, beta2, t, &x, &mut self.stats)?;
-        let side = f64::from(alpha_side);
-        if !(far.na * side < 0.0 && far.nb * side > 0.0) {
+        if rate(self.model, far[0], j, t, &x, &back, &mut self.stats)? * d.sign() >= 0.0 {
             return Ok(false);
         }
-        let returns = rate(
+        // The set with `j`, in index order; `j` takes bit `pos` of the corner index.
+        let pos = surfaces[..k].iter().filter(|&&s| s < j).count();
+        let mut joined = [0; MAX_SURFACES];
+        joined[..pos].copy_from_slice(&surfaces[..pos]);
+        joined[pos] = j;
+        joined[pos + 1..=k].copy_from_slice(&surfaces[pos..k]);
+        let spread = |c: usize, positive: bool| {
+            (c & ((1 << pos) - 1)) | (usize::from(positive) << pos) | ((c >> pos) << (pos + 1))
+        };
+        // The state was on the side of `j` opposite to `d` before the crossing.
+        let near_positive = d == Direction::Falling;
+        let mut modes = [near[0]; CORNERS];
+        for c in 0..1 << k {
+            modes[spread(c, near_positive)] = near[c];
+            modes[spread(c, !near_positive)] = far[c];
+        }
+        let point = corner_point(
             self.model,
-            alpha2,
-            j,
+            &joined[..=k],
+            &modes[..2 << k],
             t,
             &x,
-            &far.velocity(),
             &mut self.stats,
         )?;
-        if returns * d.sign() >= 0.0 {
-            return Ok(false);
-        }
-        // Corner c = c₀ + 2c₁ of the surfaces in index order; cₖ = 1 on the positive side.
-        let surfaces = if s < j { [s, j] } else { [j, s] };
-        let corner = |on_s_positive: bool, on_j_positive: bool| {
-            let (b_s, b_j) = (usize::from(on_s_positive), usize::from(on_j_positive));
-            if s < j {
-                b_s + 2 * b_j
-            } else {
-                b_j + 2 * b_s
-            }
-        };
-        let (a_pos, j_pos) = (alpha_side > 0, d == Direction::Rising);
-        let mut around = [alpha; 4];
-        around[corner(a_pos, !j_pos)] = alpha;
-        around[corner(!a_pos, !j_pos)] = beta;
-        around[corner(a_pos, j_pos)] = alpha2;
-        around[corner(!a_pos, j_pos)] = beta2;
-        let point = corner_point(self.model, surfaces, around, t, &x, &mut self.stats)?;
-        let inside = point
-            .weights()
-            .is_some_and(|l| l.iter().all(|&v| (-1e-9..=1.0 + 1e-9).contains(&v)));
-        if !inside {
+        if !point.inside() {
             return Ok(false);
         }
         let before = self.motion;
         self.motion = Motion::Intersection {
-            surfaces,
-            modes: around,
-            entered: corner(a_pos, !j_pos) as u8,
+            surfaces: joined,
+            count: (k + 1) as u8,
+            modes,
+            entered: spread(entered, near_positive) as u8,
         };
         self.sides[j] = d.sign() as i8;
         let _ = self.project(None)?;
