@@ -8,8 +8,8 @@
 //!   guard `xᵢ = 1` rising resets `xᵢ` to −1) for `K = 1 … 64`, `N = S = K`, over `t ∈ [0, 2]`;
 //!   the cost per accepted step should grow linearly in `K`, no worse. Each of those relays
 //!   crosses its surface; in a second series relay 0 slides on its surface (from t = 0.5) while
-//!   the others keep crossing theirs. (All relays holding at once would be sliding on `K`
-//!   surfaces, which the engine does only for `K ≤ 3`.)
+//!   the others keep crossing theirs; in a third, `K ≤ 3` relays all hold, sliding on the
+//!   intersection of their surfaces over `[0, 20]` (the engine slides on at most three).
 //!
 //! `cargo bench --bench scaling`.
 
@@ -111,6 +111,43 @@ impl<const K: usize> Model<K, K> for SlidingAmongSawtooth<K> {
     }
 }
 
+/// `K` relays that all hold: `xᵢ' = −sign(xᵢ) + dᵢ`, `dᵢ = (i + 1)/(2K) − 1/4`, mode the
+/// bitmask of the signs. From `xᵢ = 1 + i` each reaches its surface by t ≈ 5 and they slide on
+/// the intersection of all `K` (`K ≤ 3`).
+struct HoldingRelays<const K: usize>;
+
+impl<const K: usize> Model<K, K> for HoldingRelays<K> {
+    type Mode = u8;
+    fn field(&self, mode: u8, _t: f64, _x: &State<K>) -> State<K> {
+        State::<K>::from_fn(|i, _| {
+            let sign = if mode & (1 << i) != 0 { 1.0 } else { -1.0 };
+            -sign + (i + 1) as f64 / (2 * K) as f64 - 0.25
+        })
+    }
+    fn surface(&self, i: usize, _t: f64, x: &State<K>) -> f64 {
+        x[i]
+    }
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<K>, f: &State<K>) -> f64 {
+        f[i]
+    }
+    fn watch(&self, _m: u8, _i: usize) -> Watch {
+        Watch::Either
+    }
+    fn transition(
+        &self,
+        mode: u8,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        _x: &State<K>,
+    ) -> Transition<u8, K> {
+        match d {
+            Direction::Rising => Transition::Switch(mode | (1 << i)),
+            Direction::Falling => Transition::Switch(mode & !(1 << i)),
+        }
+    }
+}
+
 hybrid::model! {
     /// `x' = +1` below `x = 0`, `−1` above: the state reaches the surface and stays.
     model Attracting {
@@ -161,6 +198,23 @@ fn sliding_among_sawtooth<const K: usize>(
     );
     c.bench_with_input(BenchmarkId::new("one sliding", K), &K, |b, _| {
         b.iter(|| simulate(black_box(&m), true, 0.0, x0, 2.0, &opts))
+    });
+}
+
+fn holding<const K: usize>(
+    c: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+) {
+    let opts = options();
+    let x0 = State::<K>::from_fn(|i, _| 1.0 + i as f64);
+    let all = (1u8 << K) - 1;
+    let traj = simulate(&HoldingRelays::<K>, all, 0.0, x0, 20.0, &opts).unwrap();
+    assert!(traj.last.x.amax() < 1e-9, "{}", traj.last.motion);
+    println!(
+        "all holding, K = {K}: {} steps, {} field evaluations, {} events",
+        traj.stats.steps_accepted, traj.stats.field_evaluations, traj.stats.events
+    );
+    c.bench_with_input(BenchmarkId::new("all holding", K), &K, |b, _| {
+        b.iter(|| simulate(black_box(&HoldingRelays::<K>), all, 0.0, x0, 20.0, &opts))
     });
 }
 
@@ -245,6 +299,9 @@ fn bench(c: &mut Criterion) {
     sliding_among_sawtooth::<16>(&mut g);
     sliding_among_sawtooth::<32>(&mut g);
     sliding_among_sawtooth::<64>(&mut g);
+    holding::<1>(&mut g);
+    holding::<2>(&mut g);
+    holding::<3>(&mut g);
     g.finish();
 }
 
