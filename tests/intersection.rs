@@ -569,3 +569,34 @@ proptest::proptest! {
         proptest::prop_assert!((traj.last.x[2] - z).abs() < 1e-8 * z, "{} vs {}", traj.last.x[2], z);
     }
 }
+
+#[test]
+fn naive_switching_applies_every_crossing_of_a_step() {
+    // Forward Euler without sliding handling chatters across both surfaces, often across both
+    // in one step: after every step the mode is the one of the region the state is in.
+    let r = Relays::default();
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(0.013, 0.017, 0.0),
+        1.0,
+        &Options::naive_euler(0.01),
+    )
+    .unwrap();
+    assert!(traj.stats.mode_switches > 50, "{:?}", traj.stats);
+    // The last sample at each time (a step with an event also records the state before it).
+    let after_events = traj
+        .steps
+        .windows(2)
+        .filter(|w| w[1].t > w[0].t)
+        .map(|w| &w[0]);
+    for s in after_events.filter(|s| s.x[0] != 0.0 && s.x[1] != 0.0) {
+        assert_eq!(
+            Motion::Mode(r.mode_at(s.t, &s.x).unwrap()),
+            s.motion,
+            "at {}",
+            s.t
+        );
+    }
+}

@@ -153,3 +153,44 @@ fn sliding_mode_controller_reaches_in_finite_time_and_decays_exponentially() {
     .unwrap();
     assert!(naive.stats.mode_switches > 1000, "{:?}", naive.stats);
 }
+
+/// Two masses on one belt, each with a friction contact: both stick at once (sliding on the
+/// intersection of the two relative-velocity surfaces), riding the belt, until the spring
+/// force on mass 1 reaches its friction limit at the time `double_stick_end` gives in closed
+/// form; mass 2 then keeps sticking alone.
+#[test]
+fn two_friction_contacts_stick_together_and_mass_one_slips_on_time() {
+    use models::two_contacts::{TwoContacts, TwoContactsMode};
+    let m = TwoContacts::default();
+    let opts = Options {
+        output_times: (0..=300).map(|k| f64::from(k) * 0.01).collect(),
+        ..tight()
+    };
+    let traj = simulate(
+        &m,
+        TwoContactsMode::BehindBehind,
+        0.0,
+        TwoContacts::state(0.0, 0.0, 0.0, 0.0),
+        3.0,
+        &opts,
+    )
+    .unwrap();
+    let both = traj
+        .events
+        .iter()
+        .position(|e| matches!(e.after, Motion::Intersection { count: 2, .. }))
+        .expect("both masses stick");
+    let start = &traj.events[both];
+    let end = &traj.events[both + 1];
+    assert_eq!(end.kind, EventKind::SlidingEnd);
+    let (t_end, which) = m.double_stick_end(start.t, start.x[0], start.x[2]);
+    assert_eq!(which, 0);
+    assert!((end.t - t_end).abs() < 1e-9, "{} vs {t_end}", end.t);
+    assert!(matches!(end.after, Motion::Filippov { surface: 1, .. }));
+    // On the intersection both masses move with the belt, positions linear in t.
+    for s in traj.outputs.iter().filter(|s| s.t > start.t && s.t < end.t) {
+        assert!((s.x[1] - m.vb).abs() < 1e-12 && (s.x[3] - m.vb).abs() < 1e-12);
+        let x1 = start.x[0] + m.vb * (s.t - start.t);
+        assert!((s.x[0] - x1).abs() < 1e-10, "{} vs {x1}", s.x[0]);
+    }
+}

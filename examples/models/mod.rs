@@ -9,3 +9,4 @@ pub mod relay;
 pub mod roots;
 pub mod smc;
 pub mod stick_slip;
+pub mod two_contacts;
