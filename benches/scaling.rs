@@ -21,6 +21,7 @@ use hybrid::{simulate, Direction, Model, Options, State, Transition, Watch};
 use models::evaporator::{
     Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
 };
+use models::relay_array::RelayArray;
 use std::hint::black_box;
 
 /// `K` sawtooth relays with rates `cᵢ = 1 + i/K`.
@@ -111,43 +112,6 @@ impl<const K: usize> Model<K, K> for SlidingAmongSawtooth<K> {
     }
 }
 
-/// `K` relays that all hold: `xᵢ' = −sign(xᵢ) + dᵢ`, `dᵢ = (i + 1)/(2K) − 1/4`, mode the
-/// bitmask of the signs. From `xᵢ = 1 + i` each reaches its surface by t ≈ 5 and they slide on
-/// the intersection of all `K` (`K ≤ 3`).
-struct HoldingRelays<const K: usize>;
-
-impl<const K: usize> Model<K, K> for HoldingRelays<K> {
-    type Mode = u8;
-    fn field(&self, mode: u8, _t: f64, _x: &State<K>) -> State<K> {
-        State::<K>::from_fn(|i, _| {
-            let sign = if mode & (1 << i) != 0 { 1.0 } else { -1.0 };
-            -sign + (i + 1) as f64 / (2 * K) as f64 - 0.25
-        })
-    }
-    fn surface(&self, i: usize, _t: f64, x: &State<K>) -> f64 {
-        x[i]
-    }
-    fn surface_rate(&self, i: usize, _t: f64, _x: &State<K>, f: &State<K>) -> f64 {
-        f[i]
-    }
-    fn watch(&self, _m: u8, _i: usize) -> Watch {
-        Watch::Either
-    }
-    fn transition(
-        &self,
-        mode: u8,
-        i: usize,
-        d: Direction,
-        _t: f64,
-        _x: &State<K>,
-    ) -> Transition<u8, K> {
-        match d {
-            Direction::Rising => Transition::Switch(mode | (1 << i)),
-            Direction::Falling => Transition::Switch(mode & !(1 << i)),
-        }
-    }
-}
-
 hybrid::model! {
     /// `x' = +1` below `x = 0`, `−1` above: the state reaches the surface and stays.
     model Attracting {
@@ -207,14 +171,18 @@ fn holding<const K: usize>(
     let opts = options();
     let x0 = State::<K>::from_fn(|i, _| 1.0 + i as f64);
     let all = (1u8 << K) - 1;
-    let traj = simulate(&HoldingRelays::<K>, all, 0.0, x0, 20.0, &opts).unwrap();
+    // dᵢ = (i + 1)/(2K) − 1/4: every relay holds; from xᵢ = 1 + i each arrives by t ≈ 5.
+    let m = RelayArray::<K>::decoupled(core::array::from_fn(|i| {
+        (i + 1) as f64 / (2 * K) as f64 - 0.25
+    }));
+    let traj = simulate(&m, all, 0.0, x0, 20.0, &opts).unwrap();
     assert!(traj.last.x.amax() < 1e-9, "{}", traj.last.motion);
     println!(
         "all holding, K = {K}: {} steps, {} field evaluations, {} events",
         traj.stats.steps_accepted, traj.stats.field_evaluations, traj.stats.events
     );
     c.bench_with_input(BenchmarkId::new("all holding", K), &K, |b, _| {
-        b.iter(|| simulate(black_box(&HoldingRelays::<K>), all, 0.0, x0, 20.0, &opts))
+        b.iter(|| simulate(black_box(&m), all, 0.0, x0, 20.0, &opts))
     });
 }
 

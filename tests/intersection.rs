@@ -6,11 +6,15 @@
 //! `∓1 + b ± m` (the last sign that of `x`): `k = m = 0` decouples them, and then the bilinear
 //! field of the engine is each relay's own Filippov sliding, `λ₀ = (1 + a + ramp·t)/2`,
 //! `λ₁ = (1 + b)/2` (weights of the positive sides).
+//!
+//! Three and four surfaces use the hand-written `RelayArray` of `examples/models` (bitmask
+//! modes, a witness coordinate in the same way).
 
-use hybrid::{
-    simulate, Direction, Error, EventKind, Model, Motion, Options, State, Trajectory, Transition,
-    Watch,
-};
+#[path = "../examples/models/mod.rs"]
+mod models;
+
+use hybrid::{simulate, Error, EventKind, Model, Motion, Options, State, Trajectory};
+use models::relay_array::RelayArray;
 
 hybrid::model! {
     /// Two relays and a witness coordinate.
@@ -218,63 +222,6 @@ fn intersection_sliding_ends_when_a_weight_reaches_one() {
     assert!(traj.last.x[1].abs() < 1e-12);
 }
 
-/// `K` relays with a bitmask mode (bit `i` set: `xᵢ > 0`),
-/// `xᵢ' = −sign(xᵢ) + dᵢ + ramp·t·[i = 0] + coupling·sign(x_{i+1 mod K})`, and a witness
-/// `x_K' = c + 1` in corner `c` (`N = K + 1`).
-struct BitRelays<const K: usize> {
-    drift: [f64; K],
-    ramp: f64,
-    coupling: f64,
-}
-
-impl<const K: usize> BitRelays<K> {
-    fn sign(mode: u8, i: usize) -> f64 {
-        if mode & (1 << i) != 0 {
-            1.0
-        } else {
-            -1.0
-        }
-    }
-}
-
-impl<const K: usize, const N: usize> Model<N, K> for BitRelays<K> {
-    type Mode = u8;
-    fn field(&self, mode: u8, t: f64, _x: &State<N>) -> State<N> {
-        State::<N>::from_fn(|i, _| {
-            if i == K {
-                return f64::from(mode) + 1.0;
-            }
-            let ramp = if i == 0 { self.ramp * t } else { 0.0 };
-            -Self::sign(mode, i)
-                + self.drift[i]
-                + ramp
-                + self.coupling * Self::sign(mode, (i + 1) % K)
-        })
-    }
-    fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
-        x[i]
-    }
-    fn surface_rate(&self, i: usize, _t: f64, _x: &State<N>, f: &State<N>) -> f64 {
-        f[i]
-    }
-    fn watch(&self, _mode: u8, _i: usize) -> Watch {
-        Watch::Either
-    }
-    fn transition(
-        &self,
-        mode: u8,
-        i: usize,
-        d: Direction,
-        _t: f64,
-        _x: &State<N>,
-    ) -> Transition<u8, N> {
-        match d {
-            Direction::Rising => Transition::Switch(mode | (1 << i)),
-            Direction::Falling => Transition::Switch(mode & !(1 << i)),
-        }
-    }
-}
-
 /// The witness rate `Σ_c w_c(λ) (c + 1)` of three relays.
 fn witness3(l: [f64; 3]) -> f64 {
     (0..8)
@@ -287,8 +234,8 @@ fn witness3(l: [f64; 3]) -> f64 {
         .sum()
 }
 
-fn three(drift: [f64; 3], ramp: f64, coupling: f64) -> BitRelays<3> {
-    BitRelays {
+fn three(drift: [f64; 3], ramp: f64, coupling: f64) -> RelayArray<3> {
+    RelayArray {
         drift,
         ramp,
         coupling,
@@ -351,8 +298,8 @@ fn three_decoupled_relays_slide_on_the_triple_intersection() {
 
 /// Newton's method on the three multilinear tangency conditions of `m` with a numerical
 /// Jacobian: an independent solution for the coupled relays.
-fn newton3(m: &BitRelays<3>) -> [f64; 3] {
-    let f = |c: u8| <BitRelays<3> as Model<4, 3>>::field(m, c, 0.0, &State::<4>::zeros());
+fn newton3(m: &RelayArray<3>) -> [f64; 3] {
+    let f = |c: u8| <RelayArray<3> as Model<4, 3>>::field(m, c, 0.0, &State::<4>::zeros());
     let g = |l: [f64; 3]| {
         let mut g = [0.0; 3];
         for c in 0..8u8 {
@@ -456,7 +403,7 @@ fn sliding_on_three_surfaces_ends_on_two_when_a_weight_reaches_one() {
 
 #[test]
 fn a_fourth_surface_reached_while_sliding_on_three_is_an_error() {
-    let m = BitRelays {
+    let m = RelayArray {
         drift: [0.5, -0.3, 0.2, 0.1],
         ramp: 0.0,
         coupling: 0.0,

@@ -1,11 +1,12 @@
-//! The models of the seed paper and beyond, written with `hybrid::model!`, shared by the
-//! examples (`seed_figures`) and the tests (`tests/seed.rs`, `tests/more_models.rs`).
+//! The models of the seed paper and beyond, most written with `hybrid::model!`, shared by the
+//! examples, the tests and the benchmarks.
 #![allow(dead_code)]
 
 pub mod ball;
 pub mod cam;
 pub mod evaporator;
 pub mod relay;
+pub mod relay_array;
 pub mod roots;
 pub mod smc;
 pub mod stick_slip;
