@@ -547,3 +547,24 @@ fn naive_switching_applies_every_crossing_of_a_step() {
         );
     }
 }
+
+#[test]
+fn the_seed_algorithm_sees_other_surfaces_while_sliding() {
+    // Sliding on y with the seed's Algorithm 1, the state reaches x = 0 (t = 2): the crossing
+    // takes effect at the end of that sliding step instead of being missed, and both surfaces
+    // hold the state to within the algorithm's step. (The algorithm slides on one surface at a
+    // time, so from then on it alternates between them: an event per step.)
+    let r = Relays::default();
+    let step = 1e-3;
+    let traj = simulate(
+        &r,
+        RelaysMode::PP,
+        0.0,
+        Relays::state(1.0, 2.0, 0.0),
+        3.0,
+        &Options::seed_algorithm(step, 20),
+    )
+    .unwrap();
+    assert!(traj.last.x[0].abs() < 2.0 * step && traj.last.x[1].abs() < 2.0 * step);
+    assert!(traj.events.len() > 900, "{:?}", traj.stats);
+}

@@ -29,7 +29,10 @@ pub enum SlidingMethod {
     /// The seed paper's Algorithm 1: from a point on the surface take one forward-Euler step of
     /// `step` with each field (or, after a jump, one step followed by the reset) and
     /// binary-search the segment between the two predictions for the surface, `halvings` times.
-    /// Sliding ends when the two predictions no longer straddle the surface.
+    /// Sliding ends when the two predictions no longer straddle the surface. Crossings of
+    /// other surfaces take effect at the end of the sliding step in which they happen (the
+    /// algorithm has no dense output to locate them); it slides on one surface at a time, so
+    /// on an intersection it alternates between the surfaces, an event per step.
     SeedBisection {
         /// The step `ΔT` along the surface.
         step: f64,
