@@ -216,28 +216,31 @@ impl<const N: usize> Corner<N> {
         self.weights().is_some_and(|l| outside(&l, self.k) <= 1e-9)
     }
 
-    /// Exit functions `[λ₀, 1 − λ₀, λ₁, 1 − λ₁, …]`, all positive while the sliding lasts
-    /// (`+∞` past the `k` surfaces); `−1` each when there is no solution at all.
-    pub fn exits(&self) -> Exits {
+    /// The sliding velocity and the exit functions, from one solution for the weights:
+    /// `v(λ)` with `λ` clamped to the unit cube (so that stage points of a step that overshoots
+    /// the end of the sliding still see a field of Filippov's set), and
+    /// `[λ₀, 1 − λ₀, λ₁, 1 − λ₁, …]`, all positive while the sliding lasts (`+∞` past the `k`
+    /// surfaces; `−1` each when there is no solution at all).
+    pub fn solve(&self) -> (State<N>, Exits) {
+        let weights = self.weights();
         let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
-        let l = self.weights();
         for j in 0..self.k {
-            (e[2 * j], e[2 * j + 1]) = match l {
+            (e[2 * j], e[2 * j + 1]) = match weights {
                 Some(l) => (l[j], 1.0 - l[j]),
                 None => (-1.0, -1.0),
             };
         }
-        e
-    }
-
-    /// The sliding velocity `v(λ)` with `λ` clamped to the unit cube (so that stage points of
-    /// a step that overshoots the end of the sliding still see a field of Filippov's set).
-    pub fn velocity(&self) -> State<N> {
-        let l = self
-            .weights()
+        let l = weights
             .unwrap_or([0.5; MAX_SURFACES])
             .map(|v| v.clamp(0.0, 1.0));
-        (0..self.corners()).fold(State::zeros(), |v, c| v + self.f[c] * weight(c, &l, self.k))
+        let v =
+            (0..self.corners()).fold(State::zeros(), |v, c| v + self.f[c] * weight(c, &l, self.k));
+        (v, e)
+    }
+
+    /// The sliding velocity of [`Corner::solve`].
+    pub fn velocity(&self) -> State<N> {
+        self.solve().0
     }
 
     /// The Newton correction `δx` that puts the state back on all surfaces to first order,
@@ -302,6 +305,24 @@ where
     Ok(Corner { k, f, n })
 }
 
+/// [`corner_point`] for the `count` surfaces and `2^count` modes of a
+/// [`Motion::Intersection`].
+pub(crate) fn intersection_point<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surfaces: &[usize; MAX_SURFACES],
+    count: u8,
+    modes: &[Md::Mode; CORNERS],
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<Corner<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let k = usize::from(count);
+    corner_point(model, &surfaces[..k], &modes[..1 << k], t, x, stats)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,7 +369,7 @@ mod tests {
         assert!(three.velocity().amax() < 1e-14);
         let dx = three.correction(&[0.01, -0.02, 0.03]).unwrap();
         assert!((dx - vector![-0.01, 0.02, -0.03]).amax() < 1e-15, "{dx}");
-        assert_eq!(three.exits()[5], 1.0 - l[2]);
+        assert_eq!(three.solve().1[5], 1.0 - l[2]);
     }
 
     /// Coupled cases: the velocity found is tangent to every surface.

@@ -25,7 +25,7 @@
 //! lasts while `f` keeps pressing into the guard.
 
 use crate::error::{At, Error};
-use crate::intersection::{corner_point, MAX_SURFACES};
+use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, FilippovPoint, Model, State, Transition, EPS_CBRT, EPS_QUARTER};
 
 /// Values of the exit functions of a sliding motion (two per surface slid along; `+∞` where
@@ -143,6 +143,16 @@ where
     Ok(p)
 }
 
+/// What the driver keeps of the last evaluation of a sliding velocity in a step, so that the
+/// exit values (and, for one surface, the projection) at the end of the step need no new one.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum StageEnd<const N: usize> {
+    /// Filippov sliding on one surface.
+    Filippov(FilippovEnd<N>),
+    /// Sliding on an intersection: its exit values.
+    Intersection(Exits),
+}
+
 /// What the driver keeps of a Filippov point: the normal components (the exit values) and the
 /// difference of the fields `fα − fβ` (the direction of the projection), without the fields.
 #[derive(Clone, Copy, Debug)]
@@ -195,6 +205,38 @@ impl<const N: usize> FilippovEnd<N> {
             na: f64::NAN,
             nb: f64::NAN,
         }
+    }
+}
+
+/// The velocity of sliding on the intersection of `surfaces[..count]` at `(t, x)`, checked for
+/// finiteness, with its exit values written to `exits` (one solution for the weights serves
+/// both).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surfaces: &[usize; MAX_SURFACES],
+    count: u8,
+    modes: &[Md::Mode; CORNERS],
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+    exits: &mut Exits,
+) -> Result<State<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let (v, e) = intersection_point(model, surfaces, count, modes, t, x, stats)?.solve();
+    if v.iter().all(|c| c.is_finite()) {
+        *exits = e;
+        Ok(v)
+    } else {
+        let motion = Motion::Intersection {
+            surfaces: *surfaces,
+            count,
+            modes: *modes,
+            entered: 0,
+        };
+        Err(Error::NonFiniteField(at(t, &motion, x)))
     }
 }
 
@@ -276,7 +318,7 @@ pub(crate) fn motion_eval<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
-) -> Result<(State<N>, Option<FilippovEnd<N>>), Error>
+) -> Result<(State<N>, Option<StageEnd<N>>), Error>
 where
     Md: Model<N, S>,
 {
@@ -292,7 +334,7 @@ where
             let v = filippov_eval(
                 model, surface, alpha, beta, alpha_side, t, x, stats, &mut end,
             )?;
-            Ok((v, Some(end)))
+            Ok((v, Some(StageEnd::Filippov(end))))
         }
         Motion::Intersection {
             surfaces,
@@ -300,13 +342,9 @@ where
             modes,
             ..
         } => {
-            let k = usize::from(count);
-            let v = corner_point(model, &surfaces[..k], &modes[..1 << k], t, x, stats)?.velocity();
-            if v.iter().all(|c| c.is_finite()) {
-                Ok((v, None))
-            } else {
-                Err(Error::NonFiniteField(at(t, &motion, x)))
-            }
+            let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
+            let v = intersection_eval(model, &surfaces, count, &modes, t, x, stats, &mut exits)?;
+            Ok((v, Some(StageEnd::Intersection(exits))))
         }
         Motion::Constrained {
             surface,
@@ -353,14 +391,17 @@ pub(crate) fn exits_at<Md, const N: usize, const S: usize>(
     motion: Motion<Md::Mode>,
     t: f64,
     x: &State<N>,
-    point: Option<&FilippovEnd<N>>,
+    point: Option<&StageEnd<N>>,
     stats: &mut Stats,
 ) -> Result<Exits, Error>
 where
     Md: Model<N, S>,
 {
     match (motion, point) {
-        (Motion::Filippov { alpha_side, .. }, Some(p)) => Ok(filippov_exits(alpha_side, p)),
+        (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
+            Ok(filippov_exits(alpha_side, p))
+        }
+        (Motion::Intersection { .. }, Some(StageEnd::Intersection(e))) => Ok(*e),
         _ => exit_values(model, motion, t, x, stats),
     }
 }
@@ -397,8 +438,9 @@ where
             modes,
             ..
         } => {
-            let k = usize::from(count);
-            Ok(corner_point(model, &surfaces[..k], &modes[..1 << k], t, x, stats)?.exits())
+            let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
+            intersection_eval(model, &surfaces, count, &modes, t, x, stats, &mut exits)?;
+            Ok(exits)
         }
         Motion::Filippov {
             surface,

@@ -3,12 +3,12 @@
 
 use super::{Engine, Watched};
 use crate::error::Error;
-use crate::intersection::{corner_point, CORNERS, MAX_SURFACES};
+use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
     direction_of, exit_values, exits_at, filippov_eval, gradient, motion_eval, rate, reset,
-    FilippovEnd,
+    FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -155,7 +155,7 @@ where
         t1: f64,
         h: f64,
         x1: State<N>,
-        end: Option<(State<N>, Option<FilippovEnd<N>>)>,
+        end: Option<(State<N>, Option<StageEnd<N>>)>,
     ) -> Result<Option<f64>, Error> {
         let (f1, point) = match end {
             Some(e) => e,
@@ -304,7 +304,7 @@ where
                 self.t = t1;
                 self.x = x1;
                 let known = match (point, self.sliding_surface()) {
-                    (Some(p), Some(i)) => Some((h1[i], p)),
+                    (Some(StageEnd::Filippov(p)), Some(i)) => Some((h1[i], p)),
                     _ => None,
                 };
                 if self.project(known)? {
@@ -437,8 +437,7 @@ where
                     }
                     let (t, x) = (self.t, self.x);
                     let stats = &mut self.stats;
-                    let c =
-                        corner_point(self.model, &surfaces[..k], &modes[..1 << k], t, &x, stats)?;
+                    let c = intersection_point(self.model, &surfaces, count, &modes, t, &x, stats)?;
                     let Some(dx) = c.correction(&h) else { break };
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
                     if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {

@@ -19,8 +19,8 @@ use crate::error::Error;
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
-    at, curvature, exits_at, filippov_eval, mode_field, motion_eval, motion_velocity, rate,
-    rate_estimate, Exits, FilippovEnd,
+    at, curvature, exits_at, filippov_eval, intersection_eval, mode_field, motion_eval,
+    motion_velocity, rate, rate_estimate, Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
 use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
@@ -331,9 +331,11 @@ where
             let model = self.model;
             let motion = self.motion;
             let stats = &mut self.stats;
-            // The Filippov point of the last evaluation: for methods that evaluate the field at
-            // the end of the step (Dormand–Prince's last stage, RK4's f₁) it is the end point's.
+            // What the last evaluation of a sliding velocity leaves for the end of the step: for
+            // methods that evaluate the field there (Dormand–Prince's last stage, RK4's f₁) it
+            // is the end point's.
             let mut last = FilippovEnd::empty();
+            let mut last_exits = [f64::INFINITY; 2 * crate::intersection::MAX_SURFACES];
             let mut last_set = false;
             self.dense_cache = None;
             // One closure per kind of motion, so that each stage runs the motion's own code
@@ -363,7 +365,31 @@ where
                     &f,
                     h_try,
                 )?,
-                Motion::Constrained { .. } | Motion::Intersection { .. } => self.stepper.attempt(
+                Motion::Intersection {
+                    surfaces,
+                    count,
+                    modes,
+                    ..
+                } => self.stepper.attempt(
+                    &mut |tt, xx: &State<N>| {
+                        last_set = true;
+                        intersection_eval(
+                            model,
+                            &surfaces,
+                            count,
+                            &modes,
+                            tt,
+                            xx,
+                            stats,
+                            &mut last_exits,
+                        )
+                    },
+                    t,
+                    &x,
+                    &f,
+                    h_try,
+                )?,
+                Motion::Constrained { .. } => self.stepper.attempt(
                     &mut |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats),
                     t,
                     &x,
@@ -387,7 +413,11 @@ where
             } else {
                 t + h_try
             };
-            let end = attempt.f.map(|f| (f, last_set.then_some(last)));
+            let stage_end = match motion {
+                Motion::Filippov { .. } => StageEnd::Filippov(last),
+                _ => StageEnd::Intersection(last_exits),
+            };
+            let end = attempt.f.map(|f| (f, last_set.then_some(stage_end)));
             if let Some(fraction) = self.advance(t1, h_try, attempt.x, end)? {
                 // Retry shortened to just past the event; the proposal for the step after it
                 // is the one this (full) step earned.
