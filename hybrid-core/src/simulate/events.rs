@@ -345,19 +345,9 @@ where
                     Watched::Exit(k) => self.end_sliding(k)?,
                 }
                 if !self.opt.locate_events {
-                    // The naive simulation applies every crossing of the step at its end, in
-                    // index order (with located events the others come at their own times).
-                    for (j, &hj) in h1.iter().enumerate() {
-                        let side = f64::from(self.sides[j]);
-                        let d = if side > 0.0 {
-                            Direction::Falling
-                        } else {
-                            Direction::Rising
-                        };
-                        if side != 0.0 && hj * side < 0.0 && self.watch(j).admits(d) {
-                            self.cross(j, d)?;
-                        }
-                    }
+                    // The naive simulation applies every crossing of the step at its end (with
+                    // located events the others come at their own times).
+                    self.cross_unlocated()?;
                 }
                 self.settle()?;
                 self.refresh()?;

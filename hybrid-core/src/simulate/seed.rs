@@ -2,7 +2,7 @@
 
 use super::Engine;
 use crate::error::Error;
-use crate::model::{Direction, Model};
+use crate::model::Model;
 use crate::sliding::{direction_of, exit_values, mode_field, reset};
 use crate::stepper::Stepper;
 use crate::trajectory::Motion;
@@ -102,22 +102,9 @@ where
                 self.x = x1;
                 self.record_step();
                 // The algorithm has no dense output to locate crossings of other surfaces in a
-                // sliding step: they take effect at its end (the first that changed sign).
-                for i in 0..S {
-                    let side = f64::from(self.sides[i]);
-                    if side == 0.0 || self.motion.slides_on(i) {
-                        continue;
-                    }
-                    let d = if side > 0.0 {
-                        Direction::Falling
-                    } else {
-                        Direction::Rising
-                    };
-                    if self.surface_here(i)? * side < 0.0 && self.watch(i).admits(d) {
-                        self.cross(i, d)?;
-                        self.settle()?;
-                        break;
-                    }
+                // sliding step: they take effect at its end.
+                if self.cross_unlocated()? {
+                    self.settle()?;
                 }
                 self.refresh()
             }

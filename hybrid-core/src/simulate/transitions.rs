@@ -18,6 +18,27 @@ where
     Md: Model<N, S>,
     St: Stepper<N>,
 {
+    /// Applies, in index order, the crossings a step without located events leaves for its
+    /// end: every watched surface whose sign at the current point is opposite to the side
+    /// recorded for it (the surfaces slid along are not watched). Returns whether it applied
+    /// any.
+    pub(super) fn cross_unlocated(&mut self) -> Result<bool, Error> {
+        let mut any = false;
+        for i in 0..S {
+            let side = f64::from(self.sides[i]);
+            let d = if side > 0.0 {
+                Direction::Falling
+            } else {
+                Direction::Rising
+            };
+            if side != 0.0 && self.watch(i).admits(d) && self.surface_here(i)? * side < 0.0 {
+                self.cross(i, d)?;
+                any = true;
+            }
+        }
+        Ok(any)
+    }
+
     /// A crossing of surface `i` in direction `d` at the current point.
     pub(super) fn cross(&mut self, i: usize, d: Direction) -> Result<(), Error> {
         let m = self.motion.base_mode();
