@@ -28,13 +28,20 @@ fn bench(c: &mut Criterion) {
         EvaporatorHand::default(),
         EvaporatorDyn::default(),
     );
-    // Same operations, same answer: check before timing.
+    // Same operations, same answer: check before timing. The dynamic model's sliding velocity
+    // (Filippov's formula from both fields) rounds differently.
     let a = simulate(&m, EvaporatorMacroMode::Closed, 0.0, x0, T_END, &opts).unwrap();
     let b = simulate(&h, Overflow::Closed, 0.0, x0, T_END, &opts).unwrap();
     let e = simulate(&d, 0usize, 0.0, x0, T_END, &opts).unwrap();
     assert_eq!(a.last.x, b.last.x);
-    assert_eq!(a.last.x, e.last.x);
     assert_eq!(a.stats, b.stats);
+    assert!(
+        (a.last.x - e.last.x).amax() < 1e-12,
+        "{} vs {}",
+        a.last.x,
+        e.last.x
+    );
+    assert_eq!(a.stats.steps_accepted, e.stats.steps_accepted);
 
     let mut g = c.benchmark_group("evaporator");
     g.bench_function("macro", |bn| {

@@ -24,33 +24,11 @@ use models::evaporator::{
     Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode,
     EvaporatorSlidingField, EvaporatorSlidingFieldMode, Reference,
 };
+use models::filippov2d::{
+    Filippov2d, Filippov2dMode, Filippov2dOnSurface, Filippov2dOnSurfaceMode,
+    Filippov2dSlidingField, Filippov2dSlidingFieldMode,
+};
 use std::hint::black_box;
-
-hybrid::model! {
-    /// The 2-D Filippov system of `tests/common`: below `f = (2, 1 − x₁)`, above `(0, −1)`.
-    model Filippov2d {
-        state x1, x2;
-        surface s = x2;
-        mode Below where s < 0 { d(x1) = 2.0; d(x2) = 1.0 - x1; }
-        mode Above where s > 0 { d(x1) = 0.0; d(x2) = -1.0; }
-    }
-}
-
-hybrid::model! {
-    /// Its sliding motion in the full state space: `x₁' = 2/(2 − x₁)`, `x₂' = 0`.
-    model Filippov2dSlidingField {
-        state x1, x2;
-        mode Sliding { d(x1) = 2.0 / (2.0 - x1); d(x2) = 0.0; }
-    }
-}
-
-hybrid::model! {
-    /// Its sliding motion on `x₂ = 0`: `x₁' = 2r = 2/(2 − x₁)`.
-    model Filippov2dOnSurface {
-        state x1;
-        mode Sliding { d(x1) = 2.0 / (2.0 - x1); }
-    }
-}
 
 hybrid::model! {
     /// Five unit masses in a chain of nonlinear springs (`f(d) = k d + kn d³`) and dampers `c`;

@@ -1,6 +1,10 @@
 //! The engine's hand-written test models (tests/common) rewritten with `hybrid::model!` (the
 //! bouncing ball is the one of `examples/models`): the trajectories must be bit-identical — the
-//! macro adds nothing and loses nothing.
+//! macro adds nothing and loses nothing. The one exception by design is the sliding velocity,
+//! which the macro computes from the symbolic difference of the fields
+//! (`Model::filippov_velocity`) and so rounds differently: there the macro model with the
+//! trait's default velocity must be bit-identical, and the macro's own velocity agree to
+//! rounding.
 
 mod common;
 #[path = "../examples/models/mod.rs"]
@@ -8,7 +12,9 @@ mod models;
 
 use common::*;
 use hybrid::nalgebra::vector;
-use hybrid::{simulate, Model, Options, State, Trajectory};
+use hybrid::{
+    simulate, Direction, FilippovPoint, Model, Options, State, Trajectory, Transition, Watch,
+};
 use models::ball::{Ball as BallM, BallMode as BallMMode};
 use std::fmt::Debug;
 
@@ -95,6 +101,89 @@ where
     assert!(!a.steps.is_empty());
 }
 
+/// Asserts two trajectories take as many steps, with the same events at times and states equal
+/// to `tol` relative (`|a − b| ≤ tol (1 + |a|)`), the same end state to `tol` and the same
+/// termination. Step times are not compared: where the local error estimate is itself at
+/// rounding level (a sliding motion integrated almost exactly) the controller turns an ulp of
+/// difference into a relative difference of 1e-11 in the next step size.
+fn assert_close<A, B, const N: usize>(a: &Trajectory<A, N>, b: &Trajectory<B, N>, tol: f64)
+where
+    A: Copy + Debug,
+    B: Copy + Debug,
+{
+    let close = |p: f64, q: f64| (p - q).abs() <= tol * (1.0 + p.abs());
+    let same = |ta: f64, xa: &State<N>, tb: f64, xb: &State<N>| {
+        assert!(close(ta, tb), "{ta} vs {tb}");
+        for (p, q) in xa.iter().zip(xb.iter()) {
+            assert!(close(*p, *q), "{xa} vs {xb} at t = {ta}");
+        }
+    };
+    assert_eq!(a.steps.len(), b.steps.len());
+    assert_eq!(a.events.len(), b.events.len());
+    for (ea, eb) in a.events.iter().zip(&b.events) {
+        assert_eq!(ea.kind, eb.kind);
+        assert_eq!(ea.after.to_string(), eb.after.to_string());
+        same(ea.t, &ea.x, eb.t, &eb.x);
+    }
+    same(a.last.t, &a.last.x, b.last.t, &b.last.x);
+    assert_eq!(
+        format!("{:?}", a.termination),
+        format!("{:?}", b.termination)
+    );
+}
+
+/// A model with the trait's default `filippov_velocity` (from `filippov_point`), everything
+/// else delegated.
+struct DefaultVelocity<M>(M);
+
+impl<M: Model<N, S>, const N: usize, const S: usize> Model<N, S> for DefaultVelocity<M> {
+    type Mode = M::Mode;
+    fn field(&self, mode: M::Mode, t: f64, x: &State<N>) -> State<N> {
+        self.0.field(mode, t, x)
+    }
+    fn surface(&self, i: usize, t: f64, x: &State<N>) -> f64 {
+        self.0.surface(i, t, x)
+    }
+    fn surface_rate(&self, i: usize, t: f64, x: &State<N>, f: &State<N>) -> f64 {
+        self.0.surface_rate(i, t, x, f)
+    }
+    fn filippov_point(
+        &self,
+        i: usize,
+        alpha: M::Mode,
+        beta: M::Mode,
+        t: f64,
+        x: &State<N>,
+    ) -> FilippovPoint<N> {
+        self.0.filippov_point(i, alpha, beta, t, x)
+    }
+    fn watch(&self, mode: M::Mode, i: usize) -> Watch {
+        self.0.watch(mode, i)
+    }
+    fn transition(
+        &self,
+        mode: M::Mode,
+        i: usize,
+        direction: Direction,
+        t: f64,
+        x: &State<N>,
+    ) -> Transition<M::Mode, N> {
+        self.0.transition(mode, i, direction, t, x)
+    }
+    fn at_zeno(
+        &self,
+        mode: M::Mode,
+        i: usize,
+        t: f64,
+        x: &State<N>,
+    ) -> Option<(M::Mode, State<N>)> {
+        self.0.at_zeno(mode, i, t, x)
+    }
+    fn visit_parameters(&self, visit: &mut dyn FnMut(&'static str, f64)) {
+        self.0.visit_parameters(visit)
+    }
+}
+
 fn run<M: Model<N, S>, const N: usize, const S: usize>(
     m: &M,
     mode: M::Mode,
@@ -119,14 +208,14 @@ fn attracting_surface_is_bit_identical() {
 #[test]
 fn filippov_2d_is_bit_identical() {
     let a = run(&Filippov2d, Side::Pos, vector![0.0, 1.0], 3.0);
-    let b = run(
-        &Filippov2dM,
-        Filippov2dMMode::Pos,
-        Filippov2dM::state(0.0, 1.0),
-        3.0,
-    );
+    let x0 = Filippov2dM::state(0.0, 1.0);
+    let b = run(&DefaultVelocity(Filippov2dM), Filippov2dMMode::Pos, x0, 3.0);
     assert_identical(&a, &b);
     assert_eq!(a.events.len(), 2);
+    // The macro's symbolic sliding velocity rounds differently; events and the end state stay
+    // within 1e-14 (measured: event times equal, end states 9e-16 apart).
+    let c = run(&Filippov2dM, Filippov2dMMode::Pos, x0, 3.0);
+    assert_close(&a, &c, 1e-14);
 }
 
 #[test]

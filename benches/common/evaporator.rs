@@ -1,11 +1,14 @@
 //! The seed's evaporator written three ways for the generated-code benchmark: with the macro,
 //! as a careful hand-written implementation of the contract, and dynamically (boxed closures
-//! behind `dyn`, modes as indices into vectors). All three perform the same floating-point
-//! operations (including the exact rate of the surface, `dh/dt = L'`, which the macro derives),
-//! so their trajectories are bit-identical.
+//! behind `dyn`, modes as indices into vectors). The macro and the hand-written model perform
+//! the same floating-point operations (the exact rate of the surface, `dh/dt = L'`, and the
+//! sliding velocity from the difference of the fields worked out by hand, `fOpen − fClosed =
+//! (−p/(I C), L)`, as the macro derives it), so their trajectories are bit-identical; the
+//! dynamic one gives the library the fields alone and gets Filippov's formula from both
+//! fields, which rounds differently.
 
 use hybrid::nalgebra::vector;
-use hybrid::{Direction, Model, State, Transition, Watch};
+use hybrid::{Direction, FilippovVelocity, Model, State, Transition, Watch};
 
 hybrid::model! {
     /// The evaporator with overflow (seed Fig. 1), parameters of Fig. 10, `Lth = 0.15`.
@@ -83,6 +86,39 @@ impl Model<2, 1> for EvaporatorHand {
     #[inline]
     fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
         f[0]
+    }
+    /// `v = fβ + r (fα − fβ)`, `r = fβn / (−dn)`, with `fOpen − fClosed = (−p/(I C), L)` and
+    /// `dn = fαn − fβn` its first component, so `1/(−dn)` is `±(I C)/p`.
+    #[inline(always)]
+    fn filippov_velocity(
+        &self,
+        _i: usize,
+        alpha: Overflow,
+        _beta: Overflow,
+        _t: f64,
+        x: &State<2>,
+    ) -> FilippovVelocity<2> {
+        let (level, momentum) = (x[0], x[1]);
+        let open_minus_closed = vector![-(momentum / (self.inertia * self.c)), level];
+        let (fb, diff, q) = match alpha {
+            Overflow::Open => (
+                self.field(Overflow::Closed, 0.0, x),
+                open_minus_closed,
+                (self.inertia * self.c) / momentum,
+            ),
+            Overflow::Closed => (
+                self.field(Overflow::Open, 0.0, x),
+                -open_minus_closed,
+                -((self.inertia * self.c) / momentum),
+            ),
+        };
+        let r = fb[0] * q;
+        FilippovVelocity {
+            velocity: vector![fb[0] + diff[0] * r, fb[1] + diff[1] * r],
+            diff,
+            na: fb[0] + diff[0],
+            nb: fb[0],
+        }
     }
     #[inline]
     fn watch(&self, _mode: Overflow, _i: usize) -> Watch {

@@ -5,6 +5,7 @@
 pub mod ball;
 pub mod cam;
 pub mod evaporator;
+pub mod filippov2d;
 pub mod relay;
 pub mod relay_array;
 pub mod roots;

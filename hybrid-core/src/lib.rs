@@ -49,7 +49,9 @@ pub mod stepper;
 mod trajectory;
 
 pub use error::{At, Error};
-pub use model::{rate_by_difference, Direction, FilippovPoint, Model, State, Transition, Watch};
+pub use model::{
+    rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
+};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
 pub use root::{narrow, Bracket};

@@ -46,6 +46,21 @@ pub(crate) fn at<M: core::fmt::Debug, const N: usize>(
     }
 }
 
+/// Whether every component of `v` and every one of `extra` is finite, in a form that costs a
+/// multiply and an add per component: `Σ 0·vᵢ` is `±0` when all are finite and `NaN` as soon as
+/// one is infinite or `NaN` (the check runs at every stage of every step).
+#[inline(always)]
+pub(crate) fn all_finite<const N: usize, const E: usize>(v: &State<N>, extra: [f64; E]) -> bool {
+    let mut zero = 0.0;
+    for i in 0..N {
+        zero += v[i] * 0.0;
+    }
+    for e in extra {
+        zero += e * 0.0;
+    }
+    zero == 0.0
+}
+
 /// A mode's field, counted and checked for finiteness.
 #[inline]
 pub(crate) fn mode_field<Md, const N: usize, const S: usize>(
@@ -60,7 +75,7 @@ where
 {
     stats.field_evaluations += 1;
     let f = model.field(mode, t, x);
-    if f.iter().all(|v| v.is_finite()) {
+    if all_finite(&f, []) {
         Ok(f)
     } else {
         Err(Error::NonFiniteField(at(t, &Motion::Mode(mode), x)))
@@ -182,12 +197,13 @@ pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let p = filippov_point(model, surface, alpha, beta, t, x, stats);
-    let diff = p.fa - p.fb;
-    let v = p.fb + diff * (p.nb / (p.nb - p.na));
-    if (p.na + p.nb).is_finite() && v.iter().all(|c| c.is_finite()) {
+    stats.field_evaluations += 2;
+    stats.surface_evaluations += 2;
+    let p = model.filippov_velocity(surface, alpha, beta, t, x);
+    let v = p.velocity;
+    if all_finite(&v, [p.na, p.nb]) {
         *end = FilippovEnd {
-            diff,
+            diff: p.diff,
             na: p.na,
             nb: p.nb,
         };

@@ -8,6 +8,7 @@
 use crate::ast::*;
 use crate::check::{Checked, CheckedMode, Dir};
 use crate::rate::{derivative, Deriv, Names};
+use crate::simplify;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned;
@@ -117,14 +118,147 @@ fn neighbours(a: &CheckedMode, b: &CheckedMode, s: usize) -> bool {
     }
 }
 
+/// A mode's `let` bindings and its derivative expressions by state index, when every binding
+/// comes before the first derivative (so that all of them see all the bindings).
+fn let_then_derivatives<'a>(
+    n: usize,
+    mode: &'a CheckedMode,
+) -> Option<(Vec<&'a Binding>, Vec<&'a syn::Expr>)> {
+    let mut lets = Vec::new();
+    let mut exprs = vec![None; n];
+    let mut deriv = mode.derivatives.iter();
+    for item in &mode.def.body {
+        match item {
+            BodyItem::Let(b) if exprs.iter().all(Option::is_none) => lets.push(b),
+            BodyItem::Let(_) => return None,
+            BodyItem::Derivative { expr, .. } => exprs[*deriv.next()?] = Some(expr),
+            BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
+        }
+    }
+    Some((lets, exprs.into_iter().collect::<Option<Vec<_>>>()?))
+}
+
+/// The `filippov_velocity` arm for surface `s` between `a` (α) and `b` (β), when the two
+/// fields can be subtracted symbolically: both modes bind the same `let`s (token for token)
+/// before their derivatives, so every name means the same in both, and the macro has the
+/// surface's exact rate `rate` (in `__f`). Then `fα − fβ` is the difference of the terms
+/// ([`crate::simplify`]) and α's field is never evaluated:
+///
+/// `v = fβ + r (fα − fβ)`, `r = fβn · 1/(−dn)`, `dn = fαn − fβn = ∇h · (fα − fβ)`,
+///
+/// where `dn` is the difference's own normal component (symbolic when `∇h` is a unit vector,
+/// then `1/(−dn)` of a single quotient is the inverted quotient), so the reciprocal does not
+/// wait for `fβn`.
+fn velocity_arm(
+    def: &ModelDef,
+    n: usize,
+    s: usize,
+    (a, b): (&CheckedMode, &CheckedMode),
+    rate: &TokenStream,
+    names: &Names,
+) -> Option<TokenStream> {
+    let (lets_a, exprs_a) = let_then_derivatives(n, a)?;
+    let (lets_b, exprs_b) = let_then_derivatives(n, b)?;
+    let text =
+        |l: &[&Binding]| -> Vec<String> { l.iter().map(|b| binding(b).to_string()).collect() };
+    if text(&lets_a) != text(&lets_b) {
+        return None;
+    }
+    let diffs: Vec<_> = exprs_a
+        .iter()
+        .zip(&exprs_b)
+        .map(|(ea, eb)| simplify::difference(simplify::terms(ea), simplify::terms(eb)))
+        .collect();
+    let lets = lets_b.iter().map(|l| binding(l));
+    let fb: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_d{}", k)).collect();
+    let fb_stmts = exprs_b
+        .iter()
+        .zip(&fb)
+        .map(|(e, d)| quote_spanned! {e.span()=> let #d: f64 = #e; });
+    let dv: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_e{}", k)).collect();
+    let dv_exprs = diffs.iter().map(|d| simplify::sum(d));
+    let velocity = diffs.iter().enumerate().map(|(k, d)| {
+        if d.is_empty() {
+            quote! { __hybrid_fb[#k] }
+        } else {
+            quote! { __hybrid_fb[#k] + __hybrid_diff[#k] * __hybrid_r }
+        }
+    });
+    let fixed_time = Names {
+        states: names.states,
+        params: names.params,
+        time_advances: false,
+    };
+    // `dn` and `1/(−dn)`: the reciprocal is computed with the fields (it may need the `let`s),
+    // the rates outside their scope (a `let` may shadow a state or parameter).
+    let h = &def.surfaces[s].expr;
+    let (dn, inner_reciprocal, reciprocal) = match simplify::unit_normal(h, &fixed_time) {
+        Some((k, positive)) => {
+            let terms = simplify::signed(
+                simplify::difference(simplify::terms(exprs_a[k]), simplify::terms(exprs_b[k])),
+                !positive,
+            );
+            let q = simplify::negated_reciprocal(&terms);
+            let dn = if positive {
+                quote! { __hybrid_diff[#k] }
+            } else {
+                quote! { (-__hybrid_diff[#k]) }
+            };
+            (dn, q, quote! { __hybrid_q })
+        }
+        None => {
+            let d = match derivative(h, &fixed_time)? {
+                Deriv::Zero => quote! { 0.0 },
+                Deriv::Expr(d) => d,
+            };
+            (
+                quote! { { let __f: &::hybrid::State<#n> = &__hybrid_diff; #d } },
+                quote! { f64::NAN },
+                quote! { (1.0 / (-__hybrid_dn)) },
+            )
+        }
+    };
+    let enum_name = mode_enum(def);
+    let (an, bn) = (&a.def.name, &b.def.name);
+    Some(quote! {
+        (#s, #enum_name::#an, #enum_name::#bn) => {
+            let (__hybrid_fb, __hybrid_diff, __hybrid_q) = {
+                #(#lets)*
+                #(#fb_stmts)*
+                #(let #dv: f64 = #dv_exprs;)*
+                (
+                    ::hybrid::State::<#n>::from([#(#fb),*]),
+                    ::hybrid::State::<#n>::from([#(#dv),*]),
+                    #inner_reciprocal,
+                )
+            };
+            let __hybrid_nb: f64 = { let __f: &::hybrid::State<#n> = &__hybrid_fb; #rate };
+            let __hybrid_dn: f64 = #dn;
+            let __hybrid_r: f64 = __hybrid_nb * #reciprocal;
+            ::hybrid::FilippovVelocity {
+                velocity: ::hybrid::State::<#n>::from([#(#velocity),*]),
+                diff: __hybrid_diff,
+                na: __hybrid_nb + __hybrid_dn,
+                nb: __hybrid_nb,
+            }
+        }
+    })
+}
+
 /// `Model::filippov_point`: one arm per surface and ordered pair of neighbouring region modes,
 /// with both fields and both rates in straight-line code so that what the fields share is
 /// computed once; other arguments take the generic path. `None` without region surfaces.
-fn filippov_fn(checked: &Checked, n: usize, rates: &[Option<TokenStream>]) -> Option<TokenStream> {
+fn filippov_fn(
+    checked: &Checked,
+    n: usize,
+    rates: &[Option<TokenStream>],
+    names: &Names,
+) -> Option<TokenStream> {
     let def = checked.def;
     let enum_name = mode_enum(def);
     let s_count = def.surfaces.len();
     let mut arms = Vec::new();
+    let mut velocity_arms = Vec::new();
     for (s, rate) in rates.iter().enumerate() {
         let rate_of = |f: &Ident| match rate {
             Some(d) => quote! { { let __f: &::hybrid::State<#n> = &#f; #d } },
@@ -141,6 +275,9 @@ fn filippov_fn(checked: &Checked, n: usize, rates: &[Option<TokenStream>]) -> Op
                 let (fa, fb) = (format_ident!("__hybrid_fa"), format_ident!("__hybrid_fb"));
                 let (body_a, body_b) = (field_body(n, def, a), field_body(n, def, b));
                 let (na, nb) = (rate_of(&fa), rate_of(&fb));
+                if let Some(rate) = rate {
+                    velocity_arms.extend(velocity_arm(def, n, s, (a, b), rate, names));
+                }
                 arms.push(quote! {
                     (#s, #enum_name::#an, #enum_name::#bn) => {
                         let #fa: ::hybrid::State<#n> = { #body_a };
@@ -155,9 +292,35 @@ fn filippov_fn(checked: &Checked, n: usize, rates: &[Option<TokenStream>]) -> Op
         return None;
     }
     let bind = bindings(def);
+    let velocity = (!velocity_arms.is_empty()).then(|| {
+        quote! {
+            /// Filippov's sliding velocity from the symbolic difference of the fields, per pair
+            /// of neighbouring modes whose fields the macro can subtract.
+            #[inline(always)]
+            #[allow(unused_variables, unused_parens, clippy::all)]
+            fn filippov_velocity(
+                &self,
+                __surface: usize,
+                __alpha: #enum_name,
+                __beta: #enum_name,
+                t: f64,
+                __x: &::hybrid::State<#n>,
+            ) -> ::hybrid::FilippovVelocity<#n> {
+                #bind
+                match (__surface, __alpha, __beta) {
+                    #(#velocity_arms)*
+                    _ => <Self as ::hybrid::Model<#n, #s_count>>::filippov_point(
+                        self, __surface, __alpha, __beta, t, __x,
+                    )
+                    .into(),
+                }
+            }
+        }
+    });
     Some(quote! {
+        #velocity
         /// Both fields and rates of Filippov sliding, fused per pair of neighbouring modes.
-        #[inline]
+        #[inline(always)]
         #[allow(unused_variables, unused_parens, clippy::all)]
         fn filippov_point(
             &self,
@@ -556,6 +719,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
     let names = Names {
         states: &states,
         params: &params,
+        time_advances: true,
     };
     let rates: Vec<Option<TokenStream>> = def
         .surfaces
@@ -572,7 +736,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
         .enumerate()
         .filter_map(|(i, d)| d.as_ref().map(|d| quote! { #i => #d, }))
         .collect();
-    let filippov = filippov_fn(checked, n, &rates);
+    let filippov = filippov_fn(checked, n, &rates, &names);
     // Surfaces the macro cannot differentiate use the central difference; when it can
     // differentiate them all, the engine asks for nothing else (`surface < S`).
     let fallback = if rate_arms.len() == def.surfaces.len() {

@@ -4,7 +4,8 @@
 //! the language; use it through `hybrid::model!`.
 //!
 //! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`, with `rate` for the
-//! exact rates of the surfaces), each in its own module; `expand_model` runs it on a
+//! exact rates of the surfaces and `simplify` for the symbolic difference of two fields), each
+//! in its own module; `expand_model` runs it on a
 //! `proc_macro2::TokenStream`, so it is testable outside the compiler.
 
 mod ast;
@@ -12,6 +13,7 @@ mod check;
 mod expand;
 mod parse;
 mod rate;
+mod simplify;
 
 use proc_macro2::TokenStream;
 

@@ -20,6 +20,9 @@ pub enum Deriv {
 pub struct Names<'a> {
     pub states: &'a [&'a Ident],
     pub params: &'a [&'a Ident],
+    /// Whether `t` advances along the flow (`D t = 1`, the rate `dh/dt`) or is held (`D t = 0`,
+    /// the gradient part `∇h · f` alone).
+    pub time_advances: bool,
 }
 
 fn tokens(d: Deriv) -> TokenStream {
@@ -46,8 +49,10 @@ pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
                 Deriv::Expr(quote! { __f[#i] })
             } else if names.params.contains(&ident) {
                 Deriv::Zero
-            } else if ident == "t" {
+            } else if ident == "t" && names.time_advances {
                 Deriv::Expr(quote! { 1.0 })
+            } else if ident == "t" {
+                Deriv::Zero
             } else {
                 return None;
             }

@@ -218,3 +218,59 @@ proptest! {
         }
     }
 }
+
+const TANK: &str = r#"
+    model Tank {
+        param rb: f64 = 1.0;
+        param i: f64 = 0.5;
+        param c: f64 = 15.0;
+        param fin: f64 = 0.25;
+        param lth: f64 = 0.15;
+        state level, momentum;
+        surface overflow = level - lth;
+        mode Closed where overflow < 0 {
+            let inflow = fin * 1.0;
+            d(level) = -level / (rb * c) + inflow / c;
+            d(momentum) = -0.5 / i * momentum;
+        }
+        mode Open where overflow > 0 {
+            let inflow = fin * 1.0;
+            d(level) = -momentum / (i * c) - level / (rb * c) + inflow / c;
+            d(momentum) = -0.5 / i * momentum + level;
+        }
+    }
+"#;
+
+/// `filippov_velocity` subtracts the fields symbolically: the shared terms (and the `let`) drop
+/// out of `fα − fβ`, and `1/(−dn)` of the single quotient left is the inverted quotient.
+#[test]
+fn symbolic_velocity_cancels_shared_terms() {
+    let velocity_fn = |src: &str| {
+        let text = pretty(src).split_whitespace().collect::<String>();
+        let after = text
+            .split("fnfilippov_velocity")
+            .nth(1)
+            .expect("velocity fn");
+        after
+            .split("fnfilippov_point")
+            .next()
+            .unwrap_or("")
+            .to_string()
+    };
+    let tank = velocity_fn(TANK);
+    let open_closed = tank
+        .split("(0usize,TankMode::Open,TankMode::Closed)=>")
+        .nth(1)
+        .expect("the velocity arm of Open|Closed");
+    for expected in [
+        "let__hybrid_e0:f64=-(momentum/(i*c));",
+        "let__hybrid_e1:f64=(level);",
+        "((i*c)/momentum),",
+    ] {
+        assert!(open_closed.contains(expected), "missing {expected}");
+    }
+    // The relay's modes bind different `let`s across `s`: no symbolic arm for that pair.
+    let velocity = velocity_fn(RELAY);
+    assert!(!velocity.contains("(0usize,RelayMode::A,RelayMode::B)=>"));
+    assert!(velocity.contains("(1usize,RelayMode::B,RelayMode::C)=>"));
+}

@@ -22,7 +22,7 @@ use crate::sliding::{
     at, curvature, exits_at, filippov_eval, intersection_eval, mode_field, motion_eval,
     motion_velocity, rate, rate_estimate, Exits, FilippovEnd, StageEnd,
 };
-use crate::stepper::{scaled_norm, DormandPrince, Euler, Rk4, Stepper};
+use crate::stepper::{scaled_norm, DormandPrince, Euler, Rhs, Rk4, Stepper};
 use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
 
 /// Simulates `model` from mode `mode` and state `x0` at `t0` until `t_end`.
@@ -138,6 +138,43 @@ impl Controller {
         } else {
             0.2
         }
+    }
+}
+
+/// The stages of a Filippov sliding step: [`filippov_eval`] inlined into every stage of the
+/// stepper, with what the last one leaves for the end of the step.
+struct FilippovStage<'a, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    model: &'a Md,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    alpha_side: i8,
+    stats: &'a mut Stats,
+    last: &'a mut FilippovEnd<N>,
+    set: &'a mut bool,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for FilippovStage<'_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    #[inline(always)]
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
+        *self.set = true;
+        filippov_eval(
+            self.model,
+            self.surface,
+            self.alpha,
+            self.beta,
+            self.alpha_side,
+            t,
+            x,
+            self.stats,
+            self.last,
+        )
     }
 }
 
@@ -353,18 +390,19 @@ where
                     alpha,
                     beta,
                     alpha_side,
-                } => self.stepper.attempt(
-                    &mut |tt, xx: &State<N>| {
-                        last_set = true;
-                        filippov_eval(
-                            model, surface, alpha, beta, alpha_side, tt, xx, stats, &mut last,
-                        )
-                    },
-                    t,
-                    &x,
-                    &f,
-                    h_try,
-                )?,
+                } => {
+                    let mut stage = FilippovStage {
+                        model,
+                        surface,
+                        alpha,
+                        beta,
+                        alpha_side,
+                        stats,
+                        last: &mut last,
+                        set: &mut last_set,
+                    };
+                    self.stepper.attempt(&mut stage, t, &x, &f, h_try)?
+                }
                 Motion::Intersection {
                     surfaces,
                     count,

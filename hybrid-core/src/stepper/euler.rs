@@ -1,6 +1,6 @@
 //! Forward Euler, `x₁ = x₀ + h f(t₀, x₀)`, with linear dense output.
 
-use super::{Attempt, Stepper};
+use super::{Attempt, Rhs, Stepper};
 use crate::error::Error;
 use crate::model::State;
 
@@ -45,7 +45,7 @@ impl<const N: usize> Stepper<N> for Euler<N> {
         h: f64,
     ) -> Result<Attempt<N>, Error>
     where
-        F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
+        F: Rhs<N>,
     {
         self.x0 = *x;
         self.x1 = x + f0 * h;

@@ -15,6 +15,25 @@ pub use rk4::Rk4;
 use crate::error::Error;
 use crate::model::State;
 
+/// The right-hand side `x' = f(t, x)` a stepper evaluates at its stages: any closure
+/// `FnMut(t, &x) -> Result<f', Error>`, or a type of the driver's whose `eval` is inlined into
+/// every stage (a closure's body is a function of its own, which the compiler may keep out of
+/// line when the stepper calls it several times).
+pub trait Rhs<const N: usize> {
+    /// `f(t, x)`, or the error that stops the step.
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error>;
+}
+
+impl<F, const N: usize> Rhs<N> for F
+where
+    F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
+{
+    #[inline(always)]
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
+        self(t, x)
+    }
+}
+
 /// The result of one attempted step from `(t, x)` with step `h`.
 #[derive(Clone, Copy, Debug)]
 pub struct Attempt<const N: usize> {
@@ -45,7 +64,7 @@ pub trait Stepper<const N: usize> {
         h: f64,
     ) -> Result<Attempt<N>, Error>
     where
-        F: FnMut(f64, &State<N>) -> Result<State<N>, Error>;
+        F: Rhs<N>;
 
     /// Dense output of the last attempt at `t + θ h`, `θ ∈ [0, 1]`.
     fn interpolate(&self, theta: f64) -> State<N>;

@@ -5,7 +5,7 @@
 //! Hermite interpolant of `(x₀, f₀)` and `(x₁, f₁)`, with `f₁ = f(t + h, x₁)` (reused as the
 //! first stage of the next step).
 
-use super::{Attempt, Stepper};
+use super::{Attempt, Rhs, Stepper};
 use crate::error::Error;
 use crate::model::State;
 
@@ -56,14 +56,14 @@ impl<const N: usize> Stepper<N> for Rk4<N> {
         h: f64,
     ) -> Result<Attempt<N>, Error>
     where
-        F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
+        F: Rhs<N>,
     {
         let k1 = *f0;
-        let k2 = field(t + 0.5 * h, &(x + k1 * (0.5 * h)))?;
-        let k3 = field(t + 0.5 * h, &(x + k2 * (0.5 * h)))?;
-        let k4 = field(t + h, &(x + k3 * h))?;
+        let k2 = field.eval(t + 0.5 * h, &(x + k1 * (0.5 * h)))?;
+        let k3 = field.eval(t + 0.5 * h, &(x + k2 * (0.5 * h)))?;
+        let k4 = field.eval(t + h, &(x + k3 * h))?;
         let x1 = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-        let f1 = field(t + h, &x1)?;
+        let f1 = field.eval(t + h, &x1)?;
         self.h = h;
         self.x0 = *x;
         self.f0 = k1;

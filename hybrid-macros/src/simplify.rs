@@ -1,0 +1,221 @@
+//! Sums of signed terms: the symbolic difference `fα − fβ` of two modes' fields, for Filippov's
+//! sliding velocity.
+//!
+//! An expression is read as a sum `Σ ±tᵢ` through `+`, `−`, unary minus and parentheses. Inside a
+//! term, a unary minus on a factor of a product or quotient moves out to the term's sign
+//! (`(−a)·b = −(a·b)` and `a/(−b) = −(a/b)` hold exactly in floating point), and literal zeros
+//! are dropped. Terms are compared by their tokens, so a term two fields share — written the
+//! same way, every name meaning the same in both — cancels in their difference before anything
+//! is evaluated: modes that differ in one force or one input differ by that force or input.
+
+use crate::rate::{derivative, Deriv, Names};
+use proc_macro2::TokenStream;
+use quote::{quote, ToTokens};
+use syn::{BinOp, Expr, Lit, UnOp};
+
+/// One signed term of a sum.
+pub struct Term<'a> {
+    /// The sign of the term.
+    pub negative: bool,
+    /// The term without its sign, as tokens.
+    tokens: TokenStream,
+    /// `tokens` as text, the key by which terms are compared.
+    key: String,
+    /// The term as it appears in the source (with its sign's minus where it had one).
+    pub source: &'a Expr,
+    /// The term's shape, for the simplifications that need one.
+    pub shape: Shape<'a>,
+}
+
+/// What a term is, as far as [`negated_reciprocal`] and a surface's unit normal need to know.
+pub enum Shape<'a> {
+    /// A bare name.
+    Name(&'a syn::Ident),
+    /// A quotient `num / den` (signs moved out).
+    Quotient(TokenStream, TokenStream),
+    /// Anything else.
+    Other,
+}
+
+/// The terms of `e`.
+pub fn terms(e: &Expr) -> Vec<Term<'_>> {
+    let mut out = Vec::new();
+    collect(e, false, &mut out);
+    out
+}
+
+fn collect<'a>(e: &'a Expr, negative: bool, out: &mut Vec<Term<'a>>) {
+    match e {
+        Expr::Binary(b) if matches!(b.op, BinOp::Add(_)) => {
+            collect(&b.left, negative, out);
+            collect(&b.right, negative, out);
+        }
+        Expr::Binary(b) if matches!(b.op, BinOp::Sub(_)) => {
+            collect(&b.left, negative, out);
+            collect(&b.right, !negative, out);
+        }
+        Expr::Paren(p) => collect(&p.expr, negative, out),
+        Expr::Group(g) => collect(&g.expr, negative, out),
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => collect(&u.expr, !negative, out),
+        _ if is_zero_literal(e) => {}
+        _ => {
+            let (flip, tokens, shape) = unsigned(e);
+            out.push(Term {
+                negative: negative != flip,
+                key: tokens.to_string(),
+                tokens,
+                source: e,
+                shape,
+            });
+        }
+    }
+}
+
+fn is_zero_literal(e: &Expr) -> bool {
+    match e {
+        Expr::Lit(l) => match &l.lit {
+            Lit::Float(f) => f.base10_parse::<f64>().is_ok_and(|v| v == 0.0),
+            Lit::Int(i) => i.base10_parse::<u64>().is_ok_and(|v| v == 0),
+            _ => false,
+        },
+        _ => false,
+    }
+}
+
+/// A product or quotient with the minus signs of its factors taken out: `(negative, tokens,
+/// shape)`. Factors that are themselves operations are parenthesised, so the tokens evaluate
+/// exactly as the source does.
+fn unsigned(e: &Expr) -> (bool, TokenStream, Shape<'_>) {
+    match e {
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => {
+            let (n, t, s) = unsigned(&u.expr);
+            (!n, t, s)
+        }
+        Expr::Paren(p) if is_product(&p.expr) || is_negation(&p.expr) => unsigned(&p.expr),
+        Expr::Group(g) => unsigned(&g.expr),
+        Expr::Binary(b) if is_product(e) => {
+            let (nl, l, _) = factor(&b.left);
+            let (nr, r, _) = factor(&b.right);
+            let op = &b.op;
+            let shape = match b.op {
+                BinOp::Div(_) => Shape::Quotient(l.clone(), r.clone()),
+                _ => Shape::Other,
+            };
+            (nl != nr, quote! { #l #op #r }, shape)
+        }
+        Expr::Path(p) if p.qself.is_none() && p.path.get_ident().is_some() => {
+            let ident = p.path.get_ident().map_or(Shape::Other, Shape::Name);
+            (false, e.to_token_stream(), ident)
+        }
+        _ => (false, e.to_token_stream(), Shape::Other),
+    }
+}
+
+/// A factor of a product: unsigned, in parentheses unless it is a single name or literal.
+fn factor(e: &Expr) -> (bool, TokenStream, Shape<'_>) {
+    let (n, t, s) = unsigned(e);
+    let atom = matches!(s, Shape::Name(_)) || matches!(e, Expr::Lit(_));
+    (
+        n,
+        if atom {
+            t
+        } else {
+            quote! { (#t) }
+        },
+        s,
+    )
+}
+
+fn is_product(e: &Expr) -> bool {
+    matches!(e, Expr::Binary(b) if matches!(b.op, BinOp::Mul(_) | BinOp::Div(_)))
+}
+
+fn is_negation(e: &Expr) -> bool {
+    matches!(e, Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)))
+}
+
+/// `a − b` as terms: every term of `b` equal to one of `a` (same sign, same tokens) cancels
+/// with it; the rest of `a` follows, then the rest of `b` with its signs flipped.
+pub fn difference<'a>(a: Vec<Term<'a>>, b: Vec<Term<'a>>) -> Vec<Term<'a>> {
+    let mut a: Vec<Option<Term>> = a.into_iter().map(Some).collect();
+    let mut rest = Vec::new();
+    for t in b {
+        let twin = a.iter().position(|u| {
+            u.as_ref()
+                .is_some_and(|u| u.negative == t.negative && u.key == t.key)
+        });
+        match twin {
+            Some(i) => a[i] = None,
+            None => rest.push(Term {
+                negative: !t.negative,
+                ..t
+            }),
+        }
+    }
+    a.into_iter().flatten().chain(rest).collect()
+}
+
+/// The terms with every sign flipped when `negate`.
+pub fn signed(terms: Vec<Term<'_>>, negate: bool) -> Vec<Term<'_>> {
+    terms
+        .into_iter()
+        .map(|t| Term {
+            negative: t.negative != negate,
+            ..t
+        })
+        .collect()
+}
+
+/// The sum as an expression (`0.0` when empty).
+pub fn sum(terms: &[Term]) -> TokenStream {
+    let mut out = TokenStream::new();
+    for (i, t) in terms.iter().enumerate() {
+        let tokens = &t.tokens;
+        out.extend(match (i, t.negative) {
+            (0, false) => quote! { (#tokens) },
+            (0, true) => quote! { -(#tokens) },
+            (_, false) => quote! { + (#tokens) },
+            (_, true) => quote! { - (#tokens) },
+        });
+    }
+    if out.is_empty() {
+        quote! { 0.0 }
+    } else {
+        out
+    }
+}
+
+/// `1/(−Σ)`: for a single quotient `±a/b` the inverted quotient `∓b/a` (one division instead
+/// of two), otherwise `1.0 / (−(Σ))`.
+pub fn negated_reciprocal(terms: &[Term]) -> TokenStream {
+    if let [t] = terms {
+        if let Shape::Quotient(num, den) = &t.shape {
+            return if t.negative {
+                quote! { (#den / #num) }
+            } else {
+                quote! { (-(#den / #num)) }
+            };
+        }
+    }
+    let s = sum(terms);
+    quote! { (1.0 / (-(#s))) }
+}
+
+/// `Some((k, positive))` when the gradient of `h` is `±e_k`: `h = ±x_k + c` with `c` constant
+/// in the state (and in time when `names` says time advances).
+pub fn unit_normal(h: &Expr, names: &Names) -> Option<(usize, bool)> {
+    let mut found = None;
+    for t in terms(h) {
+        if matches!(derivative(t.source, names)?, Deriv::Zero) {
+            continue;
+        }
+        let Shape::Name(ident) = t.shape else {
+            return None;
+        };
+        let k = names.states.iter().position(|s| *s == ident)?;
+        if found.replace((k, !t.negative)).is_some() {
+            return None;
+        }
+    }
+    found
+}

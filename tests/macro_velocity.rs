@@ -1,0 +1,145 @@
+//! The macro's sliding velocity (`Model::filippov_velocity`), computed from the symbolic
+//! difference of the two fields, agrees with Filippov's formula from both fields (the trait's
+//! default) to rounding; the difference cancels exactly what the fields share; and pairs it
+//! cannot subtract symbolically (different `let`s) take the default path bit for bit.
+
+#[path = "../examples/models/mod.rs"]
+mod models;
+
+use hybrid::nalgebra::vector;
+use hybrid::{FilippovVelocity, Model, State};
+
+hybrid::model! {
+    /// Shared `let`s, one of them shadowing a state; a surface with a state-dependent gradient
+    /// and a time term, and one whose gradient is `−e_y`.
+    model Shared {
+        param k: f64 = 0.8;
+        state x, y;
+        surface curved = x * y - 0.3 + 0.1 * t;
+        surface flat = 0.5 - y;
+        mode A where curved < 0, flat > 0 {
+            let x = 3.0 * x;
+            let u = k * y;
+            d(x) = x + u / (1.0 + y * y) + 2.0;
+            d(y) = -x * u + t;
+        }
+        mode B where curved > 0, flat > 0 {
+            let x = 3.0 * x;
+            let u = k * y;
+            d(x) = x + u / (1.0 + y * y) - 1.0;
+            d(y) = -x * u - (-y) / (2.0 + u);
+        }
+        mode C where flat < 0 {
+            let x = 3.0 * x;
+            let u = k * y;
+            d(x) = x - 0.5;
+            d(y) = -x * u + y * y;
+        }
+    }
+}
+
+hybrid::model! {
+    /// Modes whose `let`s differ: no symbolic difference.
+    model Different {
+        state x, y;
+        surface s = x;
+        mode A where s < 0 { let u = y; d(x) = 1.0 + u; d(y) = -x; }
+        mode B where s > 0 { let u = -y; d(x) = -1.0 + u; d(y) = -x; }
+    }
+}
+
+/// Filippov's velocity from both fields: the trait's default.
+fn formula<M: Model<N, S>, const N: usize, const S: usize>(
+    m: &M,
+    i: usize,
+    a: M::Mode,
+    b: M::Mode,
+    t: f64,
+    x: &State<N>,
+) -> FilippovVelocity<N> {
+    m.filippov_point(i, a, b, t, x).into()
+}
+
+/// `|p − q| ≤ tol · scale` component-wise.
+fn close<const N: usize>(p: &State<N>, q: &State<N>, scale: f64, tol: f64) -> bool {
+    (p - q).amax() <= tol * scale
+}
+
+#[test]
+fn symbolic_velocity_agrees_with_filippovs_formula() {
+    use SharedMode::*;
+    let m = Shared::default();
+    let pairs = [
+        (0, A, B),
+        (0, B, A),
+        (1, A, C),
+        (1, C, A),
+        (1, B, C),
+        (1, C, B),
+    ];
+    for (t, x) in [
+        (0.3, vector![0.4, -0.8]),
+        (1.7, vector![-1.1, 0.25]),
+        (2.5, vector![2.0, 0.5]),
+    ] {
+        for (i, a, b) in pairs {
+            let sym = m.filippov_velocity(i, a, b, t, &x);
+            let reference = formula(&m, i, a, b, t, &x);
+            let p = m.filippov_point(i, a, b, t, &x);
+            // Rounding of terms of size ‖f‖, amplified by r = fβn/(fβn − fαn).
+            let r = p.nb / (p.nb - p.na);
+            let scale = (1.0 + p.fa.amax().max(p.fb.amax())) * (1.0 + r.abs());
+            assert!(
+                close(&sym.diff, &reference.diff, scale, 1e-14),
+                "{i} {a} {b}"
+            );
+            assert!(
+                close(&sym.velocity, &reference.velocity, scale, 1e-14),
+                "{i} {a} {b}: {} vs {}",
+                sym.velocity,
+                reference.velocity
+            );
+            assert_eq!(sym.nb, reference.nb, "{i} {a} {b}");
+            assert!(
+                (sym.na - reference.na).abs() <= 1e-14 * scale,
+                "{i} {a} {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_difference_cancels_the_shared_terms_exactly() {
+    use SharedMode::*;
+    let m = Shared::default();
+    let (t, x) = (0.7, vector![0.4, -0.8]);
+    let (u, y) = (m.k * x[1], x[1]);
+    // A − B: `x + u/(1 + y²)` cancels in d(x), `−x u` in d(y), and the minus of `−(−y)/(2 + u)`
+    // moves out of the quotient.
+    let d = m.filippov_velocity(0, A, B, t, &x).diff;
+    assert_eq!(d[0], 2.0 + 1.0);
+    assert_eq!(d[1], t - y / (2.0 + u));
+    // The evaporator: fOpen − fClosed = (−p/(I C), L), with nothing of the shared terms left.
+    use models::evaporator::{Evaporator, EvaporatorMode};
+    let e = Evaporator::default();
+    let s = Evaporator::state(0.15, 0.02);
+    let v = e.filippov_velocity(0, EvaporatorMode::Open, EvaporatorMode::Closed, 3.0, &s);
+    assert_eq!(v.diff[0], -(s[1] / (e.inertia * e.c)));
+    assert_eq!(v.diff[1], s[0]);
+    // On the surface the sliding velocity keeps the level: L' = 0 to rounding.
+    assert!(v.velocity[0].abs() < 1e-17, "{}", v.velocity);
+}
+
+#[test]
+fn pairs_with_different_lets_take_the_default_path() {
+    use DifferentMode::*;
+    let m = Different;
+    for (t, x) in [(0.3, vector![0.0, -0.8]), (1.7, vector![0.0, 0.25])] {
+        for (a, b) in [(A, B), (B, A)] {
+            assert_eq!(
+                m.filippov_velocity(0, a, b, t, &x),
+                formula(&m, 0, a, b, t, &x)
+            );
+        }
+    }
+}
