@@ -39,6 +39,16 @@ hybrid::model! {
 }
 
 hybrid::model! {
+    /// A wall moving at 0.1 with a relay on either side.
+    model Wall {
+        state x, y;
+        surface wall = x - 0.1 * t;
+        mode Behind where wall < 0 { d(x) = 1.0 + y * y; d(y) = 1.0 + 1.0; }
+        mode Ahead where wall > 0 { d(x) = -1.0 + y; d(y) = -x + 0.5; }
+    }
+}
+
+hybrid::model! {
     /// Modes whose `let`s differ: no symbolic difference.
     model Different {
         state x, y;
@@ -126,8 +136,28 @@ fn the_difference_cancels_the_shared_terms_exactly() {
     let v = e.filippov_velocity(0, EvaporatorMode::Open, EvaporatorMode::Closed, 3.0, &s);
     assert_eq!(v.diff[0], -(s[1] / (e.inertia * e.c)));
     assert_eq!(v.diff[1], s[0]);
-    // On the surface the sliding velocity keeps the level: L' = 0 to rounding.
-    assert!(v.velocity[0].abs() < 1e-17, "{}", v.velocity);
+    // The surface `L = Lth` is flat: the sliding velocity keeps the level exactly.
+    assert_eq!(v.velocity[0], 0.0);
+    // The 2-D system: the literals of `(1 − x₁) − (−1)` are added up at expansion time.
+    use models::filippov2d::{Filippov2d, Filippov2dMode};
+    let y = Filippov2d::state(0.3, 0.0);
+    let d = Filippov2d.filippov_velocity(0, Filippov2dMode::Below, Filippov2dMode::Above, 1.0, &y);
+    assert_eq!(d.diff, vector![2.0, 2.0 - y[0]]);
+}
+
+#[test]
+fn the_sliding_velocity_follows_a_moving_flat_surface_exactly() {
+    use WallMode::*;
+    let m = Wall;
+    for (t, x) in [(0.3, vector![0.03, -0.8]), (1.7, vector![0.17, 0.25])] {
+        for (a, b) in [(Behind, Ahead), (Ahead, Behind)] {
+            let v = m.filippov_velocity(0, a, b, t, &x);
+            // h = x − 0.1 t stays constant along v: x' = 0.1 to the bit.
+            assert_eq!(v.velocity[0], 0.1, "{a} {b}");
+            let reference = formula(&m, 0, a, b, t, &x);
+            assert!((v.velocity - reference.velocity).amax() < 1e-14, "{a} {b}");
+        }
+    }
 }
 
 #[test]

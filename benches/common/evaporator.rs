@@ -87,8 +87,9 @@ impl Model<2, 1> for EvaporatorHand {
     fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
         f[0]
     }
-    /// `v = fβ + r (fα − fβ)`, `r = fβn / (−dn)`, with `fOpen − fClosed = (−p/(I C), L)` and
-    /// `dn = fαn − fβn` its first component, so `1/(−dn)` is `±(I C)/p`.
+    /// `v = fβ + (fα − fβ) q fβn`, `q = 1/(−dn)`, with `fOpen − fClosed = (−p/(I C), L)` and
+    /// `dn = fαn − fβn` its first component, so `q = ±(I C)/p`; the level's component is
+    /// `L' = 0` exactly (the surface `L = Lth` is flat).
     #[inline(always)]
     fn filippov_velocity(
         &self,
@@ -112,9 +113,8 @@ impl Model<2, 1> for EvaporatorHand {
                 -((self.inertia * self.c) / momentum),
             ),
         };
-        let r = fb[0] * q;
         FilippovVelocity {
-            velocity: vector![fb[0] + diff[0] * r, fb[1] + diff[1] * r],
+            velocity: vector![0.0, fb[1] + diff[1] * q * fb[0]],
             diff,
             na: fb[0] + diff[0],
             nb: fb[0],

@@ -167,7 +167,12 @@ fn velocity_arm(
     let diffs: Vec<_> = exprs_a
         .iter()
         .zip(&exprs_b)
-        .map(|(ea, eb)| simplify::difference(simplify::terms(ea), simplify::terms(eb)))
+        .map(|(ea, eb)| {
+            simplify::fold_literals(simplify::difference(
+                simplify::terms(ea),
+                simplify::terms(eb),
+            ))
+        })
         .collect();
     let lets = lets_b.iter().map(|l| binding(l));
     let fb: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_d{}", k)).collect();
@@ -177,13 +182,6 @@ fn velocity_arm(
         .map(|(e, d)| quote_spanned! {e.span()=> let #d: f64 = #e; });
     let dv: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_e{}", k)).collect();
     let dv_exprs = diffs.iter().map(|d| simplify::sum(d));
-    let velocity = diffs.iter().enumerate().map(|(k, d)| {
-        if d.is_empty() {
-            quote! { __hybrid_fb[#k] }
-        } else {
-            quote! { __hybrid_fb[#k] + __hybrid_diff[#k] * __hybrid_r }
-        }
-    });
     let fixed_time = Names {
         states: names.states,
         params: names.params,
@@ -192,13 +190,36 @@ fn velocity_arm(
     // `dn` and `1/(−dn)`: the reciprocal is computed with the fields (it may need the `let`s),
     // the rates outside their scope (a `let` may shadow a state or parameter).
     let h = &def.surfaces[s].expr;
-    let (dn, inner_reciprocal, reciprocal) = match simplify::unit_normal(h, &fixed_time) {
+    let normal = simplify::unit_normal(h, &fixed_time);
+    // `v_k = fβ_k + r (fα − fβ)_k`, without the sum where a part is zero; along a unit normal
+    // `±e_k` the motion keeps `h` constant exactly: `v_k = ∓∂h/∂t` (the rate of `h` along a zero
+    // field), so the sliding state does not drift off a flat surface by rounding.
+    let velocity = diffs.iter().enumerate().map(|(k, d)| match normal {
+        Some((j, positive)) if j == k => {
+            let dt =
+                quote! {{ let __f: &::hybrid::State<#n> = &::hybrid::State::<#n>::zeros(); #rate }};
+            if positive {
+                quote! { 0.0 - #dt }
+            } else {
+                quote! { #dt }
+            }
+        }
+        _ if d.is_empty() => quote! { __hybrid_fb[#k] },
+        _ if simplify::is_zero_literal(exprs_b[k]) => {
+            quote! { __hybrid_diff[#k] * __hybrid_q * __hybrid_nb }
+        }
+        _ => quote! { __hybrid_fb[#k] + __hybrid_diff[#k] * __hybrid_q * __hybrid_nb },
+    });
+    let (dn, inner_reciprocal, reciprocal) = match normal {
         Some((k, positive)) => {
             let terms = simplify::signed(
-                simplify::difference(simplify::terms(exprs_a[k]), simplify::terms(exprs_b[k])),
+                simplify::fold_literals(simplify::difference(
+                    simplify::terms(exprs_a[k]),
+                    simplify::terms(exprs_b[k]),
+                )),
                 !positive,
             );
-            let q = simplify::negated_reciprocal(&terms);
+            let q = simplify::negated_reciprocal(terms);
             let dn = if positive {
                 quote! { __hybrid_diff[#k] }
             } else {
@@ -234,7 +255,7 @@ fn velocity_arm(
             };
             let __hybrid_nb: f64 = { let __f: &::hybrid::State<#n> = &__hybrid_fb; #rate };
             let __hybrid_dn: f64 = #dn;
-            let __hybrid_r: f64 = __hybrid_nb * #reciprocal;
+            let __hybrid_q: f64 = #reciprocal;
             ::hybrid::FilippovVelocity {
                 velocity: ::hybrid::State::<#n>::from([#(#velocity),*]),
                 diff: __hybrid_diff,

@@ -7,6 +7,7 @@
 //! are dropped. Terms are compared by their tokens, so a term two fields share — written the
 //! same way, every name meaning the same in both — cancels in their difference before anything
 //! is evaluated: modes that differ in one force or one input differ by that force or input.
+//! The floating-point literals left in a difference are added up at expansion time.
 
 use crate::rate::{derivative, Deriv, Names};
 use proc_macro2::TokenStream;
@@ -33,6 +34,8 @@ pub enum Shape<'a> {
     Name(&'a syn::Ident),
     /// A quotient `num / den` (signs moved out).
     Quotient(TokenStream, TokenStream),
+    /// A floating-point literal (its sign moved out).
+    Literal(f64),
     /// Anything else.
     Other,
 }
@@ -71,7 +74,8 @@ fn collect<'a>(e: &'a Expr, negative: bool, out: &mut Vec<Term<'a>>) {
     }
 }
 
-fn is_zero_literal(e: &Expr) -> bool {
+/// Whether `e` is a literal zero (`0.0`, `0`).
+pub fn is_zero_literal(e: &Expr) -> bool {
     match e {
         Expr::Lit(l) => match &l.lit {
             Lit::Float(f) => f.base10_parse::<f64>().is_ok_and(|v| v == 0.0),
@@ -103,6 +107,13 @@ fn unsigned(e: &Expr) -> (bool, TokenStream, Shape<'_>) {
             };
             (nl != nr, quote! { #l #op #r }, shape)
         }
+        Expr::Lit(l) => match &l.lit {
+            Lit::Float(f) => match f.base10_parse::<f64>() {
+                Ok(v) => (false, e.to_token_stream(), Shape::Literal(v)),
+                Err(_) => (false, e.to_token_stream(), Shape::Other),
+            },
+            _ => (false, e.to_token_stream(), Shape::Other),
+        },
         Expr::Path(p) if p.qself.is_none() && p.path.get_ident().is_some() => {
             let ident = p.path.get_ident().map_or(Shape::Other, Shape::Name);
             (false, e.to_token_stream(), ident)
@@ -155,6 +166,40 @@ pub fn difference<'a>(a: Vec<Term<'a>>, b: Vec<Term<'a>>) -> Vec<Term<'a>> {
     a.into_iter().flatten().chain(rest).collect()
 }
 
+/// The terms with their floating-point literals added up into one (in the place of the first;
+/// none when they cancel). The sum is taken in `f64` at expansion time, so it rounds once where
+/// the generated code would have rounded at every addition.
+pub fn fold_literals(terms: Vec<Term<'_>>) -> Vec<Term<'_>> {
+    let literal = |t: &Term| match t.shape {
+        Shape::Literal(v) => Some(if t.negative { -v } else { v }),
+        _ => None,
+    };
+    if terms.iter().filter(|t| literal(t).is_some()).count() < 2 {
+        return terms;
+    }
+    let total: f64 = terms.iter().filter_map(literal).sum();
+    let mut out = Vec::new();
+    let mut placed = false;
+    for t in terms {
+        if literal(&t).is_none() {
+            out.push(t);
+        } else if !placed {
+            placed = true;
+            if total != 0.0 && total.is_finite() {
+                let lit = proc_macro2::Literal::f64_unsuffixed(total.abs());
+                out.push(Term {
+                    negative: total < 0.0,
+                    key: lit.to_string(),
+                    tokens: lit.to_token_stream(),
+                    source: t.source,
+                    shape: Shape::Literal(total.abs()),
+                });
+            }
+        }
+    }
+    out
+}
+
 /// The terms with every sign flipped when `negate`.
 pub fn signed(terms: Vec<Term<'_>>, negate: bool) -> Vec<Term<'_>> {
     terms
@@ -186,9 +231,9 @@ pub fn sum(terms: &[Term]) -> TokenStream {
 }
 
 /// `1/(−Σ)`: for a single quotient `±a/b` the inverted quotient `∓b/a` (one division instead
-/// of two), otherwise `1.0 / (−(Σ))`.
-pub fn negated_reciprocal(terms: &[Term]) -> TokenStream {
-    if let [t] = terms {
+/// of two), otherwise `1.0 / Σ'` with `Σ'` the sum of the terms with their signs flipped.
+pub fn negated_reciprocal(terms: Vec<Term>) -> TokenStream {
+    if let [t] = terms.as_slice() {
         if let Shape::Quotient(num, den) = &t.shape {
             return if t.negative {
                 quote! { (#den / #num) }
@@ -197,8 +242,8 @@ pub fn negated_reciprocal(terms: &[Term]) -> TokenStream {
             };
         }
     }
-    let s = sum(terms);
-    quote! { (1.0 / (-(#s))) }
+    let s = sum(&signed(terms, true));
+    quote! { (1.0 / (#s)) }
 }
 
 /// `Some((k, positive))` when the gradient of `h` is `±e_k`: `h = ±x_k + c` with `c` constant

@@ -399,12 +399,21 @@ where
                             end
                         }
                     };
-                    let dx = p.diff * (hv / (p.na - p.nb));
+                    // dx = c (fα − fβ): its scaled norm against the threshold, squared, as
+                    // c² Σ((fα − fβ)ᵢ/scaleᵢ)² ≤ 1e-6 N, so that the divisions by the scales
+                    // run beside the one by fαn − fβn and no square root follows them (this runs
+                    // after every sliding step).
+                    let c = hv / (p.na - p.nb);
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
+                    let mut sum = 0.0;
+                    for (d, x) in p.diff.iter().zip(self.x.iter()) {
+                        let r = d / (atol + rtol * x.abs());
+                        sum += r * r;
+                    }
+                    if c * c * sum <= 1e-6 * N as f64 {
                         break;
                     }
-                    self.x -= dx;
+                    self.x -= p.diff * c;
                     moved = true;
                 }
                 Ok(moved)
