@@ -290,6 +290,38 @@ fn non_finite_switching_function() {
     );
 }
 
+hybrid::model! {
+    /// Sliding on `x = 0` with `y' = 1` on both sides, until the field below turns `NaN` at
+    /// `t = 1.5`: the sliding velocity `(0, 1)` stays finite, only `fαn` or `fβn` does not.
+    model Undefined {
+        state x, y;
+        surface s = x;
+        mode Below where s < 0 { d(x) = (1.5 - t).sqrt() + 0.5; d(y) = 1.0; }
+        mode Above where s > 0 { d(x) = -1.0; d(y) = 1.0; }
+    }
+}
+
+#[test]
+fn a_field_undefined_during_sliding_is_an_error() {
+    let x0 = Undefined::state(-0.1, 0.0);
+    let err = simulate(
+        &Undefined,
+        UndefinedMode::Below,
+        0.0,
+        x0,
+        3.0,
+        &Options::default(),
+    )
+    .unwrap_err();
+    match err {
+        Error::NonFiniteSurface { surface: 0, at } | Error::NonFiniteField(at) => {
+            assert!(at.t > 1.5 && at.t < 1.7, "{at}");
+            assert!(at.mode.starts_with("sliding"), "{at}");
+        }
+        e => panic!("{e:?}"),
+    }
+}
+
 #[test]
 fn non_finite_reset() {
     // x' = −1 from 1 reaches the guard x = 0 at t = 1, whose reset returns NaN.

@@ -178,11 +178,44 @@ pub(crate) struct FilippovEnd<const N: usize> {
 }
 
 /// The velocity `v = fβ + (fα − fβ) r` of sliding on `surface` between `alpha` and `beta` at
-/// `(t, x)`, checked for finiteness (a non-finite field or normal component makes `r` or `v`
-/// non-finite), with what the driver keeps of the point written to `end`. `alpha_side` names
-/// the motion in an error. Written to stay small enough to inline into the stepper's stages.
+/// `(t, x)` as a stage of a step evaluates it, with what the driver keeps of the point: `v` and
+/// `fβn` checked for finiteness (a non-finite field makes `v` non-finite), `fαn` left to
+/// [`FilippovEnd::checked`] where the end of the step reads it — the stages before the last
+/// need neither it nor `fα − fβ`, and then the compiler does not compute them there.
+/// `alpha_side` names the motion in an error.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
+pub(crate) fn filippov_stage<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    alpha_side: i8,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<(State<N>, FilippovEnd<N>), Error>
+where
+    Md: Model<N, S>,
+{
+    stats.field_evaluations += 2;
+    stats.surface_evaluations += 2;
+    let p = model.filippov_velocity(surface, alpha, beta, t, x);
+    let v = p.velocity;
+    if all_finite(&v, [p.nb]) {
+        let end = FilippovEnd {
+            diff: p.diff,
+            na: p.na,
+            nb: p.nb,
+        };
+        Ok((v, end))
+    } else {
+        Err(filippov_error(surface, alpha, beta, alpha_side, t, x))
+    }
+}
+
+/// [`filippov_stage`] with `fαn` checked too: the velocity and the point at `(t, x)`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     model: &Md,
     surface: usize,
@@ -192,42 +225,42 @@ pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
-    end: &mut FilippovEnd<N>,
-) -> Result<State<N>, Error>
+) -> Result<(State<N>, FilippovEnd<N>), Error>
 where
     Md: Model<N, S>,
 {
-    stats.field_evaluations += 2;
-    stats.surface_evaluations += 2;
-    let p = model.filippov_velocity(surface, alpha, beta, t, x);
-    let v = p.velocity;
-    if all_finite(&v, [p.na, p.nb]) {
-        *end = FilippovEnd {
-            diff: p.diff,
-            na: p.na,
-            nb: p.nb,
-        };
-        Ok(v)
-    } else {
-        Err(filippov_error(surface, alpha, beta, alpha_side, t, x))
-    }
+    let (v, end) = filippov_stage(model, surface, alpha, beta, alpha_side, t, x, stats)?;
+    let motion = Motion::Filippov {
+        surface,
+        alpha,
+        beta,
+        alpha_side,
+    };
+    Ok((v, end.checked(&motion, t, x)?))
 }
 
 impl<const N: usize> FilippovEnd<N> {
-    /// A placeholder, overwritten by [`filippov_eval`] before it is read.
-    pub fn empty() -> Self {
-        FilippovEnd {
-            diff: State::zeros(),
-            na: f64::NAN,
-            nb: f64::NAN,
+    /// The point, or the error of a non-finite `fαn` (which [`filippov_stage`] leaves to the
+    /// end of the step) naming `motion` at `(t, x)`.
+    pub(crate) fn checked<M: core::fmt::Debug>(
+        self,
+        motion: &Motion<M>,
+        t: f64,
+        x: &State<N>,
+    ) -> Result<Self, Error> {
+        match motion {
+            _ if self.na.is_finite() => Ok(self),
+            Motion::Filippov { surface, .. } => Err(Error::NonFiniteSurface {
+                surface: *surface,
+                at: at(t, motion, x),
+            }),
+            _ => Err(Error::NonFiniteField(at(t, motion, x))),
         }
     }
 }
 
 /// The velocity of sliding on the intersection of `surfaces[..count]` at `(t, x)`, checked for
-/// finiteness, with its exit values written to `exits` (one solution for the weights serves
-/// both).
-#[allow(clippy::too_many_arguments)]
+/// finiteness, with its exit values (one solution for the weights serves both).
 pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
     model: &Md,
     surfaces: &[usize; MAX_SURFACES],
@@ -236,15 +269,13 @@ pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
-    exits: &mut Exits,
-) -> Result<State<N>, Error>
+) -> Result<(State<N>, Exits), Error>
 where
     Md: Model<N, S>,
 {
     let (v, e) = intersection_point(model, surfaces, count, modes, t, x, stats)?.solve();
     if v.iter().all(|c| c.is_finite()) {
-        *exits = e;
-        Ok(v)
+        Ok((v, e))
     } else {
         let motion = Motion::Intersection {
             surfaces: *surfaces,
@@ -346,10 +377,7 @@ where
             beta,
             alpha_side,
         } => {
-            let mut end = FilippovEnd::empty();
-            let v = filippov_eval(
-                model, surface, alpha, beta, alpha_side, t, x, stats, &mut end,
-            )?;
+            let (v, end) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
             Ok((v, Some(StageEnd::Filippov(end))))
         }
         Motion::Intersection {
@@ -358,8 +386,7 @@ where
             modes,
             ..
         } => {
-            let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
-            let v = intersection_eval(model, &surfaces, count, &modes, t, x, stats, &mut exits)?;
+            let (v, exits) = intersection_eval(model, &surfaces, count, &modes, t, x, stats)?;
             Ok((v, Some(StageEnd::Intersection(exits))))
         }
         Motion::Constrained {
@@ -453,21 +480,14 @@ where
             count,
             modes,
             ..
-        } => {
-            let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
-            intersection_eval(model, &surfaces, count, &modes, t, x, stats, &mut exits)?;
-            Ok(exits)
-        }
+        } => Ok(intersection_eval(model, &surfaces, count, &modes, t, x, stats)?.1),
         Motion::Filippov {
             surface,
             alpha,
             beta,
             alpha_side,
         } => {
-            let mut end = FilippovEnd::empty();
-            filippov_eval(
-                model, surface, alpha, beta, alpha_side, t, x, stats, &mut end,
-            )?;
+            let (_, end) = filippov_eval(model, surface, alpha, beta, alpha_side, t, x, stats)?;
             Ok(filippov_exits(alpha_side, &end))
         }
         Motion::Constrained {

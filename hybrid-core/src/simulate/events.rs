@@ -389,14 +389,10 @@ where
                     let p = match point {
                         Some(p) => p,
                         None => {
-                            let mut end = FilippovEnd::empty();
                             let (t, x) = (self.t, self.x);
                             let stats = &mut self.stats;
-                            filippov_eval(
-                                self.model, surface, alpha, beta, alpha_side, t, &x, stats,
-                                &mut end,
-                            )?;
-                            end
+                            let (m, s) = (self.model, surface);
+                            filippov_eval(m, s, alpha, beta, alpha_side, t, &x, stats)?.1
                         }
                     };
                     // dx = c (fα − fβ): its scaled norm against the threshold, squared, as

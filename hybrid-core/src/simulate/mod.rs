@@ -19,7 +19,7 @@ use crate::error::Error;
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
-    at, curvature, exits_at, filippov_eval, intersection_eval, mode_field, motion_eval,
+    at, curvature, exits_at, filippov_stage, intersection_eval, mode_field, motion_eval,
     motion_velocity, rate, rate_estimate, Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rhs, Rk4, Stepper};
@@ -141,8 +141,8 @@ impl Controller {
     }
 }
 
-/// The stages of a Filippov sliding step: [`filippov_eval`] inlined into every stage of the
-/// stepper, with what the last one leaves for the end of the step.
+/// The stages of a Filippov sliding step: [`filippov_stage`] inlined into every stage of the
+/// stepper, the point it leaves the extra value of the stage.
 struct FilippovStage<'a, Md, const N: usize, const S: usize>
 where
     Md: Model<N, S>,
@@ -153,18 +153,17 @@ where
     beta: Md::Mode,
     alpha_side: i8,
     stats: &'a mut Stats,
-    last: &'a mut FilippovEnd<N>,
-    set: &'a mut bool,
 }
 
 impl<Md, const N: usize, const S: usize> Rhs<N> for FilippovStage<'_, Md, N, S>
 where
     Md: Model<N, S>,
 {
+    type Extra = FilippovEnd<N>;
+
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
-        *self.set = true;
-        filippov_eval(
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, FilippovEnd<N>), Error> {
+        filippov_stage(
             self.model,
             self.surface,
             self.alpha,
@@ -173,8 +172,31 @@ where
             t,
             x,
             self.stats,
-            self.last,
         )
+    }
+}
+
+/// The stages of a step sliding on an intersection, each leaving its exit values.
+struct IntersectionStage<'a, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    model: &'a Md,
+    surfaces: [usize; crate::intersection::MAX_SURFACES],
+    count: u8,
+    modes: [Md::Mode; crate::intersection::CORNERS],
+    stats: &'a mut Stats,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for IntersectionStage<'_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    type Extra = Exits;
+
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
+        let (model, stats) = (self.model, &mut *self.stats);
+        intersection_eval(model, &self.surfaces, self.count, &self.modes, t, x, stats)
     }
 }
 
@@ -368,23 +390,17 @@ where
             let model = self.model;
             let motion = self.motion;
             let stats = &mut self.stats;
-            // What the last evaluation of a sliding velocity leaves for the end of the step: for
-            // methods that evaluate the field there (Dormand–Prince's last stage, RK4's f₁) it
-            // is the end point's.
-            let mut last = FilippovEnd::empty();
-            let mut last_exits = [f64::INFINITY; 2 * crate::intersection::MAX_SURFACES];
-            let mut last_set = false;
             self.dense_cache = None;
-            // One closure per kind of motion, so that each stage runs the motion's own code
-            // (inlined into the stepper) without dispatching on the motion.
-            let attempt = match motion {
-                Motion::Mode(m) => self.stepper.attempt(
-                    &mut |tt, xx: &State<N>| mode_field(model, m, tt, xx, stats),
-                    t,
-                    &x,
-                    &f,
-                    h_try,
-                )?,
+            // One stepper instance per kind of motion, so that each stage runs the motion's own
+            // code (inlined into the stepper) without dispatching on the motion. The last
+            // stage's evaluation (Dormand–Prince's last stage, RK4's f₁ are the end point's)
+            // comes back with what the end of the step needs of a sliding motion.
+            let (x1, end, error) = match motion {
+                Motion::Mode(m) => {
+                    let mut stage = |tt, xx: &State<N>| mode_field(model, m, tt, xx, stats);
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    (a.x, a.f.map(|(f, ())| (f, None)), a.error)
+                }
                 Motion::Filippov {
                     surface,
                     alpha,
@@ -398,65 +414,58 @@ where
                         beta,
                         alpha_side,
                         stats,
-                        last: &mut last,
-                        set: &mut last_set,
                     };
-                    self.stepper.attempt(&mut stage, t, &x, &f, h_try)?
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let end = match a.f {
+                        Some((f, p)) => {
+                            let p = p.checked(&motion, t + h_try, &a.x)?;
+                            Some((f, Some(StageEnd::Filippov(p))))
+                        }
+                        None => None,
+                    };
+                    (a.x, end, a.error)
                 }
                 Motion::Intersection {
                     surfaces,
                     count,
                     modes,
                     ..
-                } => self.stepper.attempt(
-                    &mut |tt, xx: &State<N>| {
-                        last_set = true;
-                        intersection_eval(
-                            model,
-                            &surfaces,
-                            count,
-                            &modes,
-                            tt,
-                            xx,
-                            stats,
-                            &mut last_exits,
-                        )
-                    },
-                    t,
-                    &x,
-                    &f,
-                    h_try,
-                )?,
-                Motion::Constrained { .. } => self.stepper.attempt(
-                    &mut |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats),
-                    t,
-                    &x,
-                    &f,
-                    h_try,
-                )?,
+                } => {
+                    let mut stage = IntersectionStage {
+                        model,
+                        surfaces,
+                        count,
+                        modes,
+                        stats,
+                    };
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
+                    (a.x, end, a.error)
+                }
+                Motion::Constrained { .. } => {
+                    let mut stage =
+                        |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats);
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    (a.x, a.f.map(|(f, ())| (f, None)), a.error)
+                }
             };
             if self.stepper.adaptive() {
-                if attempt.error.is_nan() || attempt.error > 1.0 {
+                if error.is_nan() || error > 1.0 {
                     self.stats.steps_rejected += 1;
-                    h = h_try * controller.reject(attempt.error);
+                    h = h_try * controller.reject(error);
                     if h < h_min {
                         return Err(Error::StepSizeUnderflow { h, at: self.here() });
                     }
                     continue;
                 }
-                h = h_try * controller.accept(attempt.error);
+                h = h_try * controller.accept(error);
             }
             let t1 = if h_try == remaining {
                 self.t_end
             } else {
                 t + h_try
             };
-            let stage_end = match motion {
-                Motion::Filippov { .. } => StageEnd::Filippov(last),
-                _ => StageEnd::Intersection(last_exits),
-            };
-            let end = attempt.f.map(|f| (f, last_set.then_some(stage_end)));
-            if let Some(fraction) = self.advance(t1, h_try, attempt.x, end)? {
+            if let Some(fraction) = self.advance(t1, h_try, x1, end)? {
                 // Retry shortened to just past the event; the proposal for the step after it
                 // is the one this (full) step earned.
                 self.retrying = true;

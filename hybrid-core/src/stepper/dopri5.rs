@@ -81,24 +81,24 @@ impl<const N: usize> Stepper<N> for DormandPrince<N> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Error>
     where
         F: Rhs<N>,
     {
         let k1 = *f0;
-        let k2 = field.eval(t + C2 * h, &(x + k1 * (h * A21)))?;
-        let k3 = field.eval(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h))?;
-        let k4 = field.eval(t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h))?;
-        let k5 = field.eval(
+        let (k2, _) = field.eval(t + C2 * h, &(x + k1 * (h * A21)))?;
+        let (k3, _) = field.eval(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h))?;
+        let (k4, _) = field.eval(t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h))?;
+        let (k5, _) = field.eval(
             t + C5 * h,
             &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
         )?;
-        let k6 = field.eval(
+        let (k6, _) = field.eval(
             t + h,
             &(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
         )?;
         let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
-        let k7 = field.eval(t + h, &x1)?;
+        let (k7, extra) = field.eval(t + h, &x1)?;
         let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let error = scaled_norm(&err, x, &x1, self.atol, self.rtol);
 
@@ -113,7 +113,7 @@ impl<const N: usize> Stepper<N> for DormandPrince<N> {
         ];
         Ok(Attempt {
             x: x1,
-            f: Some(k7),
+            f: Some((k7, extra)),
             error,
         })
     }

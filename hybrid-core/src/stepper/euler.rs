@@ -43,7 +43,7 @@ impl<const N: usize> Stepper<N> for Euler<N> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Error>
     where
         F: Rhs<N>,
     {

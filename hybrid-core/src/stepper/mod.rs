@@ -18,29 +18,38 @@ use crate::model::State;
 /// The right-hand side `x' = f(t, x)` a stepper evaluates at its stages: any closure
 /// `FnMut(t, &x) -> Result<f', Error>`, or a type of the driver's whose `eval` is inlined into
 /// every stage (a closure's body is a function of its own, which the compiler may keep out of
-/// line when the stepper calls it several times).
+/// line when the stepper calls it several times) and which leaves something beside the
+/// derivative for the end of the step ([`Rhs::Extra`]).
 pub trait Rhs<const N: usize> {
-    /// `f(t, x)`, or the error that stops the step.
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error>;
+    /// What an evaluation leaves beside the derivative (`()` for a closure). The stepper
+    /// returns the one of its last evaluation; the others are dropped, so what only the end
+    /// of the step needs costs nothing at the other stages.
+    type Extra: Copy;
+
+    /// `f(t, x)` with its extra value, or the error that stops the step.
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Self::Extra), Error>;
 }
 
 impl<F, const N: usize> Rhs<N> for F
 where
     F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
 {
+    type Extra = ();
+
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
-        self(t, x)
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, ()), Error> {
+        Ok((self(t, x)?, ()))
     }
 }
 
 /// The result of one attempted step from `(t, x)` with step `h`.
 #[derive(Clone, Copy, Debug)]
-pub struct Attempt<const N: usize> {
+pub struct Attempt<const N: usize, E = ()> {
     /// The state at `t + h`.
     pub x: State<N>,
-    /// The field at `(t + h, x)` when the method computed it (first-same-as-last).
-    pub f: Option<State<N>>,
+    /// The field at `(t + h, x)` with its extra value, when the method computed it
+    /// (first-same-as-last).
+    pub f: Option<(State<N>, E)>,
     /// Scaled RMS norm of the local error estimate (`≤ 1` accepts); `0` for fixed-step methods.
     pub error: f64,
 }
@@ -62,7 +71,7 @@ pub trait Stepper<const N: usize> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Error>
     where
         F: Rhs<N>;
 

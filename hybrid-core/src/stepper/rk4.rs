@@ -54,16 +54,16 @@ impl<const N: usize> Stepper<N> for Rk4<N> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Error>
     where
         F: Rhs<N>,
     {
         let k1 = *f0;
-        let k2 = field.eval(t + 0.5 * h, &(x + k1 * (0.5 * h)))?;
-        let k3 = field.eval(t + 0.5 * h, &(x + k2 * (0.5 * h)))?;
-        let k4 = field.eval(t + h, &(x + k3 * h))?;
+        let (k2, _) = field.eval(t + 0.5 * h, &(x + k1 * (0.5 * h)))?;
+        let (k3, _) = field.eval(t + 0.5 * h, &(x + k2 * (0.5 * h)))?;
+        let (k4, _) = field.eval(t + h, &(x + k3 * h))?;
         let x1 = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-        let f1 = field.eval(t + h, &x1)?;
+        let (f1, extra) = field.eval(t + h, &x1)?;
         self.h = h;
         self.x0 = *x;
         self.f0 = k1;
@@ -71,7 +71,7 @@ impl<const N: usize> Stepper<N> for Rk4<N> {
         self.f1 = f1;
         Ok(Attempt {
             x: x1,
-            f: Some(f1),
+            f: Some((f1, extra)),
             error: 0.0,
         })
     }
