@@ -144,11 +144,12 @@ fn let_then_derivatives<'a>(
 /// surface's exact rate `rate` (in `__f`). Then `fα − fβ` is the difference of the terms
 /// ([`crate::simplify`]) and α's field is never evaluated:
 ///
-/// `v = fβ + r (fα − fβ)`, `r = fβn · 1/(−dn)`, `dn = fαn − fβn = ∇h · (fα − fβ)`,
+/// `v = fβ + (fα − fβ) · q · fβn`, `q = 1/(−dn)`, `dn = fαn − fβn = ∇h · (fα − fβ)`
 ///
-/// where `dn` is the difference's own normal component (symbolic when `∇h` is a unit vector,
-/// then `1/(−dn)` of a single quotient is the inverted quotient), so the reciprocal does not
-/// wait for `fβn`.
+/// (Filippov's `r = fβn/(fβn − fαn)` is `q fβn`). `dn` is the difference's own normal
+/// component — symbolic when `∇h` is a unit vector, and then `q` of a single quotient is the
+/// inverted quotient — so `q` does not wait for `fβn`, and `(fα − fβ) q` runs beside it. Along a
+/// unit normal `±e_k` the component `v_k` is `∓∂h/∂t` exactly.
 fn velocity_arm(
     def: &ModelDef,
     n: usize,
@@ -212,14 +213,7 @@ fn velocity_arm(
     });
     let (dn, inner_reciprocal, reciprocal) = match normal {
         Some((k, positive)) => {
-            let terms = simplify::signed(
-                simplify::fold_literals(simplify::difference(
-                    simplify::terms(exprs_a[k]),
-                    simplify::terms(exprs_b[k]),
-                )),
-                !positive,
-            );
-            let q = simplify::negated_reciprocal(terms);
+            let q = simplify::negated_reciprocal(simplify::signed(diffs[k].clone(), !positive));
             let dn = if positive {
                 quote! { __hybrid_diff[#k] }
             } else {

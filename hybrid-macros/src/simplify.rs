@@ -15,6 +15,7 @@ use quote::{quote, ToTokens};
 use syn::{BinOp, Expr, Lit, UnOp};
 
 /// One signed term of a sum.
+#[derive(Clone)]
 pub struct Term<'a> {
     /// The sign of the term.
     pub negative: bool,
@@ -28,7 +29,9 @@ pub struct Term<'a> {
     pub shape: Shape<'a>,
 }
 
-/// What a term is, as far as [`negated_reciprocal`] and a surface's unit normal need to know.
+/// What a term is, as far as [`negated_reciprocal`], [`fold_literals`] and a surface's unit
+/// normal need to know.
+#[derive(Clone)]
 pub enum Shape<'a> {
     /// A bare name.
     Name(&'a syn::Ident),
