@@ -5,8 +5,9 @@
 //! * `2d`: the 2-D Filippov system sliding from `(0, 0)` at `t = 1` to `t = 1.7`;
 //!   `2d-reduced`: its reduced ODE.
 //!
-//! Instruction counts are repeatable under
-//! `valgrind --tool=callgrind target/release/examples/profile_sliding [runs] [problem]`
+//! A third argument replaces the end time (to separate the fixed cost of a run from that of
+//! its steps). Instruction counts are repeatable under
+//! `valgrind --tool=callgrind target/release/examples/profile_sliding [runs] [problem] [t_end]`
 //! (see BENCHMARKS.md).
 
 mod models;
@@ -30,9 +31,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 200,
     };
     let problem = args.next().unwrap_or_else(|| "evaporator".into());
+    let t_end: Option<f64> = args.next().map(|a| a.parse()).transpose()?;
     let m = Evaporator::default();
     let r = Reference::new(&m);
-    let (t0, t1) = (r.t_slide, r.t_slide + 200.0);
+    let (t0, t1) = (r.t_slide, t_end.unwrap_or(r.t_slide + 200.0));
+    let t2 = t_end.unwrap_or(1.7);
     let mut sum = 0.0;
     for _ in 0..runs {
         sum += match problem.as_str() {
@@ -51,14 +54,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             "2d" => {
                 let x0 = Filippov2d::state(0.0, 0.0);
-                simulate(&Filippov2d, Filippov2dMode::Above, 1.0, x0, 1.7, &opts)?
+                simulate(&Filippov2d, Filippov2dMode::Above, 1.0, x0, t2, &opts)?
                     .last
                     .x[0]
             }
             "2d-reduced" => {
                 let x0 = Filippov2dOnSurface::state(0.0);
                 let mode = Filippov2dOnSurfaceMode::Sliding;
-                simulate(&Filippov2dOnSurface, mode, 1.0, x0, 1.7, &opts)?
+                simulate(&Filippov2dOnSurface, mode, 1.0, x0, t2, &opts)?
                     .last
                     .x[0]
             }
