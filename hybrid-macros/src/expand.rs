@@ -10,7 +10,7 @@ use crate::check::{Checked, CheckedMode, Dir};
 use crate::rate::{derivative, Deriv, Names};
 use crate::simplify;
 use proc_macro2::TokenStream;
-use quote::{format_ident, quote, quote_spanned};
+use quote::{format_ident, quote, quote_spanned, ToTokens};
 use syn::spanned::Spanned;
 use syn::{Ident, Type};
 
@@ -195,6 +195,29 @@ fn velocity_arm(
     // `v_k = fβ_k + r (fα − fβ)_k`, without the sum where a part is zero; along a unit normal
     // `±e_k` the motion keeps `h` constant exactly: `v_k = ∓∂h/∂t` (the rate of `h` along a zero
     // field), so the sliding state does not drift off a flat surface by rounding.
+    // `(fα − fβ) q fβn` in the order that leaves the operand likely to come last for last
+    // (every stage waits for this product): `q` is a division by the state unless the
+    // difference is constant, `fβn` comes late when it holds a division of its own; so
+    // `((fα − fβ) fβn) q` only for a state-dependent difference and a `fβn` without division.
+    let constant = diffs
+        .iter()
+        .flatten()
+        .all(|t| matches!(derivative(t.source, &fixed_time), Some(Deriv::Zero)));
+    let nb_divides = match normal {
+        Some((k, _)) => exprs_b[k]
+            .to_token_stream()
+            .into_iter()
+            .any(|t| matches!(t, proc_macro2::TokenTree::Punct(p) if p.as_char() == '/')),
+        None => true,
+    };
+    let q_last = !constant && !nb_divides;
+    let scaled = |k: usize| {
+        if q_last {
+            quote! { __hybrid_diff[#k] * __hybrid_nb * __hybrid_q }
+        } else {
+            quote! { __hybrid_diff[#k] * __hybrid_q * __hybrid_nb }
+        }
+    };
     let velocity = diffs.iter().enumerate().map(|(k, d)| match normal {
         Some((j, positive)) if j == k => {
             let dt =
@@ -206,10 +229,11 @@ fn velocity_arm(
             }
         }
         _ if d.is_empty() => quote! { __hybrid_fb[#k] },
-        _ if simplify::is_zero_literal(exprs_b[k]) => {
-            quote! { __hybrid_diff[#k] * __hybrid_q * __hybrid_nb }
+        _ if simplify::is_zero_literal(exprs_b[k]) => scaled(k),
+        _ => {
+            let scaled = scaled(k);
+            quote! { __hybrid_fb[#k] + #scaled }
         }
-        _ => quote! { __hybrid_fb[#k] + __hybrid_diff[#k] * __hybrid_q * __hybrid_nb },
     });
     let (dn, inner_reciprocal, reciprocal) = match normal {
         Some((k, positive)) => {
