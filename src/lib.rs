@@ -78,7 +78,11 @@ pub use hybrid_core::*;
 /// differentiating each surface's expression along the flow (`+ − * /`, `sin`, `cos`, `tan`,
 /// `exp`, `ln`, `sqrt`, `abs`, `powi`, `powf`, `sin_cos`, states, parameters and `t`); a surface
 /// it cannot differentiate (a call of a function of your own) falls back to
-/// [`rate_by_difference`].
+/// [`rate_by_difference`]. For every surface and pair of region modes that meet across it,
+/// `filippov_point` evaluates both fields in one function, and `filippov_velocity` gives
+/// Filippov's sliding velocity from the symbolic difference of the two fields: terms they share
+/// cancel before anything is evaluated (when both modes bind the same `let`s), so a sliding
+/// stage costs one field and the difference (see [`Model::filippov_velocity`]).
 pub use hybrid_macros::model;
 
 /// The README's examples, compiled and run as doc tests.
