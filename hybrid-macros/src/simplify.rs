@@ -181,6 +181,10 @@ pub fn fold_literals(terms: Vec<Term<'_>>) -> Vec<Term<'_>> {
         return terms;
     }
     let total: f64 = terms.iter().filter_map(literal).sum();
+    if !total.is_finite() {
+        // Literals that overflow `f64` together stay as written.
+        return terms;
+    }
     let mut out = Vec::new();
     let mut placed = false;
     for t in terms {
@@ -188,7 +192,7 @@ pub fn fold_literals(terms: Vec<Term<'_>>) -> Vec<Term<'_>> {
             out.push(t);
         } else if !placed {
             placed = true;
-            if total != 0.0 && total.is_finite() {
+            if total != 0.0 {
                 let lit = proc_macro2::Literal::f64_unsuffixed(total.abs());
                 out.push(Term {
                     negative: total < 0.0,

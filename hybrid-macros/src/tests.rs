@@ -274,3 +274,46 @@ fn symbolic_velocity_cancels_shared_terms() {
     assert!(!velocity.contains("(0usize,RelayMode::A,RelayMode::B)=>"));
     assert!(velocity.contains("(1usize,RelayMode::B,RelayMode::C)=>"));
 }
+
+/// The symbolic difference of two expressions, as compact text.
+fn difference(a: &str, b: &str) -> String {
+    let (a, b): (syn::Expr, syn::Expr) = (syn::parse_str(a).unwrap(), syn::parse_str(b).unwrap());
+    let d = crate::simplify::fold_literals(crate::simplify::difference(
+        crate::simplify::terms(&a),
+        crate::simplify::terms(&b),
+    ));
+    let text = crate::simplify::sum(&d).to_string();
+    text.split_whitespace().collect()
+}
+
+#[test]
+fn symbolic_differences_cancel_shared_terms_and_add_literals() {
+    // Shared terms cancel whatever their position; minus signs move out of quotients.
+    assert_eq!(
+        difference("-p / (i * c) - l / (r * c) + f / c", "-l / (r * c) + f / c"),
+        "-(p/(i*c))"
+    );
+    assert_eq!(difference("a + a", "a"), "(a)");
+    assert_eq!(difference("x - (y - z)", "z"), "(x)-(y)");
+    // Nothing left: an exact zero. Literal zeros are dropped.
+    assert_eq!(difference("u * v + 0.0", "u * v"), "0.0");
+    // Literals are added up where the first one stood; those that would overflow stay.
+    assert_eq!(difference("1.0 - x", "-1.0"), "(2.0)-(x)");
+    assert_eq!(difference("1e308 + x", "-1e308"), "(1e308)+(x)+(1e308)");
+    // Different spellings of the same product do not cancel.
+    assert_eq!(difference("a * b", "b * a"), "(a*b)-(b*a)");
+}
+
+#[test]
+fn the_reciprocal_of_a_single_quotient_is_inverted() {
+    let reciprocal = |src: &str| {
+        let e: syn::Expr = syn::parse_str(src).unwrap();
+        let text = crate::simplify::negated_reciprocal(crate::simplify::terms(&e)).to_string();
+        text.split_whitespace().collect::<String>()
+    };
+    // 1/(−dn) for dn = −p/(I C) and dn = p/(I C).
+    assert_eq!(reciprocal("-(p / (i * c))"), "((i*c)/p)");
+    assert_eq!(reciprocal("p / (i * c)"), "(-((i*c)/p))");
+    // Otherwise 1 over the sum with its signs flipped.
+    assert_eq!(reciprocal("2.0 - x"), "(1.0/(-(2.0)+(x)))");
+}
