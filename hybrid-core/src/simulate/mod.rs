@@ -142,7 +142,8 @@ impl Controller {
 }
 
 /// The stages of a Filippov sliding step: [`filippov_stage`] inlined into every stage of the
-/// stepper, the point it leaves the extra value of the stage.
+/// stepper, with what it keeps of the Filippov point ([`FilippovEnd`]) as the stage's extra
+/// value.
 struct FilippovStage<'a, Md, const N: usize, const S: usize>
 where
     Md: Model<N, S>,
