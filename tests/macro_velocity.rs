@@ -8,6 +8,7 @@ mod models;
 
 use hybrid::nalgebra::vector;
 use hybrid::{FilippovVelocity, Model, State};
+use proptest::prelude::*;
 
 hybrid::model! {
     /// Shared `let`s, one of them shadowing a state; a surface with a state-dependent gradient
@@ -75,45 +76,40 @@ fn close<const N: usize>(p: &State<N>, q: &State<N>, scale: f64, tol: f64) -> bo
     (p - q).amax() <= tol * scale
 }
 
-#[test]
-fn symbolic_velocity_agrees_with_filippovs_formula() {
-    use SharedMode::*;
-    let m = Shared::default();
-    let pairs = [
-        (0, A, B),
-        (0, B, A),
-        (1, A, C),
-        (1, C, A),
-        (1, B, C),
-        (1, C, B),
-    ];
-    for (t, x) in [
-        (0.3, vector![0.4, -0.8]),
-        (1.7, vector![-1.1, 0.25]),
-        (2.5, vector![2.0, 0.5]),
-    ] {
+proptest! {
+    /// At random states and times, every pair of `Shared`, on both surfaces.
+    #[test]
+    fn symbolic_velocity_agrees_with_filippovs_formula(
+        t in 0.0..3.0f64,
+        x0 in -2.0..2.0f64,
+        x1 in -2.0..2.0f64,
+    ) {
+        use SharedMode::*;
+        let m = Shared::default();
+        let x = vector![x0, x1];
+        let pairs = [(0, A, B), (0, B, A), (1, A, C), (1, C, A), (1, B, C), (1, C, B)];
         for (i, a, b) in pairs {
             let sym = m.filippov_velocity(i, a, b, t, &x);
             let reference = formula(&m, i, a, b, t, &x);
             let p = m.filippov_point(i, a, b, t, &x);
-            // Rounding of terms of size ‖f‖, amplified by r = fβn/(fβn − fαn).
+            // Rounding of terms of size ‖f‖, amplified by r = fβn/(fβn − fαn); where the two
+            // normal components all but coincide r is ill-conditioned, and such points are
+            // skipped.
             let r = p.nb / (p.nb - p.na);
+            prop_assume!(r.abs() < 1e6);
             let scale = (1.0 + p.fa.amax().max(p.fb.amax())) * (1.0 + r.abs());
-            assert!(
-                close(&sym.diff, &reference.diff, scale, 1e-14),
-                "{i} {a} {b}"
-            );
-            assert!(
+            prop_assert!(close(&sym.diff, &reference.diff, scale, 1e-14), "{} {} {}", i, a, b);
+            prop_assert!(
                 close(&sym.velocity, &reference.velocity, scale, 1e-14),
-                "{i} {a} {b}: {} vs {}",
+                "{} {} {}: {} vs {}",
+                i,
+                a,
+                b,
                 sym.velocity,
                 reference.velocity
             );
-            assert_eq!(sym.nb, reference.nb, "{i} {a} {b}");
-            assert!(
-                (sym.na - reference.na).abs() <= 1e-14 * scale,
-                "{i} {a} {b}"
-            );
+            prop_assert_eq!(sym.nb, reference.nb, "{} {} {}", i, a, b);
+            prop_assert!((sym.na - reference.na).abs() <= 1e-14 * scale, "{} {} {}", i, a, b);
         }
     }
 }
