@@ -92,15 +92,20 @@ proptest! {
             let sym = m.filippov_velocity(i, a, b, t, &x);
             let reference = formula(&m, i, a, b, t, &x);
             let p = m.filippov_point(i, a, b, t, &x);
-            // Rounding of terms of size ‖f‖, amplified by r = fβn/(fβn − fαn); where the two
-            // normal components all but coincide r is ill-conditioned, and such points are
-            // skipped.
+            // The reference rounds the fields and their rates to about ε (1 + ‖fα‖ + ‖fβ‖)
+            // (1 + ‖x‖∞) (the gradients here are at most ‖x‖∞ + 1), and r = fβn/(fβn − fαn)
+            // amplifies that by (1 + |r|)(1 + κ), κ = (|fαn| + |fβn|)/|fβn − fαn| the
+            // cancellation in fβn − fαn (which the symbolic difference avoids). The tolerances
+            // are 64 ε times these scales; points where r is hardly defined are skipped.
             let r = p.nb / (p.nb - p.na);
             prop_assume!(r.abs() < 1e6);
-            let scale = (1.0 + p.fa.amax().max(p.fb.amax())) * (1.0 + r.abs());
-            prop_assert!(close(&sym.diff, &reference.diff, scale, 1e-14), "{} {} {}", i, a, b);
+            let kappa = (p.na.abs() + p.nb.abs()) / (p.nb - p.na).abs();
+            let fields = (1.0 + p.fa.amax() + p.fb.amax()) * (1.0 + x.amax());
+            let tol = 64.0 * f64::EPSILON;
+            prop_assert!(close(&sym.diff, &reference.diff, fields, tol), "{} {} {}", i, a, b);
+            let amplified = fields * (1.0 + r.abs()) * (1.0 + kappa);
             prop_assert!(
-                close(&sym.velocity, &reference.velocity, scale, 1e-14),
+                close(&sym.velocity, &reference.velocity, amplified, tol),
                 "{} {} {}: {} vs {}",
                 i,
                 a,
@@ -109,7 +114,7 @@ proptest! {
                 reference.velocity
             );
             prop_assert_eq!(sym.nb, reference.nb, "{} {} {}", i, a, b);
-            prop_assert!((sym.na - reference.na).abs() <= 1e-14 * scale, "{} {} {}", i, a, b);
+            prop_assert!((sym.na - reference.na).abs() <= tol * fields, "{} {} {}", i, a, b);
         }
     }
 }
