@@ -153,10 +153,9 @@ impl<const N: usize> From<FilippovPoint<N>> for FilippovVelocity<N> {
     /// The velocity from both fields ([`FilippovPoint::velocity`]).
     #[inline]
     fn from(p: FilippovPoint<N>) -> Self {
-        let diff = p.fa - p.fb;
         FilippovVelocity {
-            velocity: p.fb + diff * (p.nb / (p.nb - p.na)),
-            diff,
+            velocity: p.velocity(),
+            diff: p.fa - p.fb,
             na: p.na,
             nb: p.nb,
         }

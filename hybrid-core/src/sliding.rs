@@ -236,25 +236,26 @@ where
         beta,
         alpha_side,
     };
-    Ok((v, end.checked(&motion, t, x)?))
+    Ok((v, end.checked(surface, &motion, t, x)?))
 }
 
 impl<const N: usize> FilippovEnd<N> {
     /// The point, or the error of a non-finite `fαn` (which [`filippov_stage`] leaves to the
-    /// end of the step) naming `motion` at `(t, x)`.
+    /// end of the step) on `surface`, naming `motion` at `(t, x)`.
     pub(crate) fn checked<M: core::fmt::Debug>(
         self,
+        surface: usize,
         motion: &Motion<M>,
         t: f64,
         x: &State<N>,
     ) -> Result<Self, Error> {
-        match motion {
-            _ if self.na.is_finite() => Ok(self),
-            Motion::Filippov { surface, .. } => Err(Error::NonFiniteSurface {
-                surface: *surface,
+        if self.na.is_finite() {
+            Ok(self)
+        } else {
+            Err(Error::NonFiniteSurface {
+                surface,
                 at: at(t, motion, x),
-            }),
-            _ => Err(Error::NonFiniteField(at(t, motion, x))),
+            })
         }
     }
 }

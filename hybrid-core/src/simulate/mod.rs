@@ -419,7 +419,7 @@ where
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
                     let end = match a.f {
                         Some((f, p)) => {
-                            let p = p.checked(&motion, t + h_try, &a.x)?;
+                            let p = p.checked(surface, &motion, t + h_try, &a.x)?;
                             Some((f, Some(StageEnd::Filippov(p))))
                         }
                         None => None,
