@@ -109,6 +109,38 @@ fn relay_slides_until_the_internal_state_outgrows_the_relay() {
     assert!((traj.last.x[1] - exact_x2).abs() < 1e-9);
 }
 
+/// At the relay's exit point the field of `Down` is tangent to the surface, and its normal
+/// component `x₂ − 1` is rounding: one ulp below 1 it still points into the surface by
+/// `1e-16`. Starting there, the state must leave upwards (the field curves away, `x₁'' = a x₂`),
+/// not slide and exit again at the same instant without end.
+#[test]
+fn a_rate_that_is_rounding_at_a_tangency_does_not_start_sliding() {
+    let m = Relay::default();
+    let x2_0 = 1.0 - f64::EPSILON / 2.0;
+    assert!(
+        x2_0 - 1.0 < 0.0,
+        "the normal component points into the surface"
+    );
+    let traj = simulate(
+        &m,
+        RelayMode::Down,
+        0.0,
+        Relay::state(0.0, x2_0),
+        1.0,
+        &tight(),
+    )
+    .unwrap();
+    assert!(traj.events.is_empty(), "{:?}", traj.events);
+    assert_eq!(traj.last.motion, Motion::Mode(RelayMode::Down));
+    // x₁ = x₂(0) (e^{a t} − 1)/a − t.
+    let exact = x2_0 * (m.a.exp() - 1.0) / m.a - 1.0;
+    assert!(
+        (traj.last.x[0] - exact).abs() < 1e-9,
+        "{} vs {exact}",
+        traj.last.x[0]
+    );
+}
+
 #[test]
 fn sliding_mode_controller_reaches_in_finite_time_and_decays_exponentially() {
     let m = SlidingModeControl::default();

@@ -63,6 +63,50 @@ fn filippov_2d_entry_sliding_and_tangential_exit_match_closed_form() {
     assert!((traj.stats.sliding_time - 0.75).abs() < 1e-9);
 }
 
+hybrid::model! {
+    /// The sliding motion of [`Filippov2d`] reduced to its surface `x₂ = 0`: `x₁' = 2/(2 − x₁)`.
+    model Filippov2dReduced {
+        state x1;
+        mode Sliding { d(x1) = 2.0 / (2.0 - x1); }
+    }
+}
+
+/// The error of a sliding step is the RMS over the motion's degrees of freedom (here one: the
+/// normal component of the velocity is exactly 0), so at the same tolerance the engine accepts
+/// and rejects the steps that the reduced ODE on the surface does: over the state's two
+/// components the norm would be `1/√2` of it and the steps longer.
+#[test]
+fn sliding_steps_are_those_of_the_reduced_ode_at_the_same_tolerance() {
+    let opts = Options::default();
+    let full = simulate(&Filippov2d, Side::Pos, 1.0, vector![0.0, 0.0], 1.7, &opts).unwrap();
+    let kinds: Vec<_> = full.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::SlidingStart]);
+    let reduced = simulate(
+        &Filippov2dReduced,
+        Filippov2dReducedMode::Sliding,
+        1.0,
+        vector![0.0],
+        1.7,
+        &opts,
+    )
+    .unwrap();
+    let mut a: Vec<f64> = full.steps.iter().map(|s| s.t).collect();
+    let mut b: Vec<f64> = reduced.steps.iter().map(|s| s.t).collect();
+    // The engine records the point of the sliding start before and after the event.
+    a.dedup();
+    b.dedup();
+    // The two velocities differ by rounding (Filippov's formula against `2/(2 − x₁)`), which
+    // the error estimate — a difference of stages that cancels to `1e-7` of them — and the
+    // controller amplify to about `1e-7` in the step times; the norm over both components
+    // moves them by `3e-3`.
+    assert_eq!(a.len(), b.len(), "{a:?} vs {b:?}");
+    for (ta, tb) in a.iter().zip(&b) {
+        assert!((ta - tb).abs() < 1e-6, "{a:?} vs {b:?}");
+    }
+    assert_eq!(full.stats.steps_rejected, reduced.stats.steps_rejected);
+    assert!((full.last.x[0] - reduced.last.x[0]).abs() < 1e-9);
+}
+
 #[test]
 fn filippov_2d_exit_towards_the_mode_it_came_from() {
     // From (0, −0.1) below: x₂ = −0.1 + t − t², x₁ = 2t reach the surface at

@@ -59,7 +59,11 @@ pub enum RootFinder {
 pub struct Options {
     /// Integration method.
     pub method: Method,
-    /// Relative tolerance of the adaptive method (`1e-13 ≤ rtol < 1`).
+    /// Relative tolerance of the adaptive method (`1e-13 ≤ rtol < 1`). A step is accepted when
+    /// the RMS of its error estimate scaled by `atol + rtol |x|` is at most 1, the mean taken
+    /// over the motion's degrees of freedom: the `N` components in a mode, `N − k` while
+    /// sliding on `k` surfaces ([`crate::Motion::degrees_of_freedom`]), so that a sliding
+    /// motion is held to the accuracy its reduced ODE on the surface would be.
     pub rtol: f64,
     /// Absolute tolerance of the adaptive method (`atol ≥ 0`, `atol + rtol > 0`).
     pub atol: f64,

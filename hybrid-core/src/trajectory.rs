@@ -91,6 +91,23 @@ impl<M: Copy> Motion<M> {
     pub fn is_sliding(&self) -> bool {
         !matches!(self, Motion::Mode(_))
     }
+
+    /// The number of surfaces the motion keeps the state on: 0 in a mode, 1 sliding on one
+    /// surface (Filippov or constrained), `count` on an intersection.
+    pub fn codimension(&self) -> usize {
+        match *self {
+            Motion::Mode(_) => 0,
+            Motion::Filippov { .. } | Motion::Constrained { .. } => 1,
+            Motion::Intersection { count, .. } => usize::from(count),
+        }
+    }
+
+    /// The degrees of freedom of the motion in an `n`-dimensional state space,
+    /// `max(n − codimension, 1)`: the dimension of the surface (or intersection) it moves on.
+    /// Error control takes the RMS of the local error over these (see [`crate::Options`]).
+    pub fn degrees_of_freedom(&self, n: usize) -> usize {
+        n.saturating_sub(self.codimension()).max(1)
+    }
 }
 
 impl<M: Debug> Display for Motion<M> {

@@ -435,7 +435,7 @@ where
                     let c = intersection_point(self.model, &surfaces, count, &modes, t, &x, stats)?;
                     let Some(dx) = c.correction(&h) else { break };
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol) <= 1e-3 {
+                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3 {
                         break;
                     }
                     self.x += dx;

@@ -175,6 +175,11 @@ where
             self.stats,
         )
     }
+
+    /// `N − 1`: the motion keeps the state on the surface.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(1).max(1)
+    }
 }
 
 /// The stages of a step sliding on an intersection, each leaving its exit values.
@@ -198,6 +203,40 @@ where
     fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
         let (model, stats) = (self.model, &mut *self.stats);
         intersection_eval(model, &self.surfaces, self.count, &self.modes, t, x, stats)
+    }
+
+    /// `N − count`: the motion keeps the state on `count` surfaces.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(usize::from(self.count)).max(1)
+    }
+}
+
+/// The stages of a step sliding along a guard after a jump ([`Motion::Constrained`]).
+struct ConstrainedStage<'a, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    model: &'a Md,
+    motion: Motion<Md::Mode>,
+    stats: &'a mut Stats,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for ConstrainedStage<'_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    type Extra = ();
+
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, ()), Error> {
+        Ok((
+            motion_velocity(self.model, self.motion, t, x, self.stats)?,
+            (),
+        ))
+    }
+
+    /// `N − 1`: the motion keeps the state on the guard.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(1).max(1)
     }
 }
 
@@ -330,14 +369,24 @@ where
 
     /// How the field of `mode` moves `h_i` at the current point: the direction and the order of
     /// contact — 1 when the rate `dh/dt` is nonzero beyond its error estimate (see
-    /// [`rate_estimate`]), 2 when the rate vanishes and the curvature `d²h/dt²` does not
+    /// [`rate_estimate`]) and beyond what it changes by over the event tolerance `τ` along the
+    /// flow (`|r| > |r(t + τ) − r(t)|`: otherwise the rate vanishes within the tolerance to
+    /// which events are located, as it does at a located tangential exit from sliding, where
+    /// its sign is rounding); 2 when the rate vanishes so and the curvature `d²h/dt²` does not
     /// (`|d²h/dt²| > 1e-6 (1 + ‖f‖∞)²`, above the accuracy of the second difference) — or
     /// `None` when the field is flat to second order.
     fn contact(&mut self, mode: Md::Mode, i: usize) -> Result<Option<(Direction, u8)>, Error> {
         let f = mode_field(self.model, mode, self.t, &self.x, &mut self.stats)?;
         let (r, err) = rate_estimate(self.model, i, self.t, &self.x, &f, &mut self.stats);
         if r.abs() > 4.0 * err {
-            return Ok(Direction::of_rate(r).map(|d| (d, 1)));
+            let tau = self.time_tol(self.t);
+            let (t1, x1) = (self.t + tau, self.x + f * tau);
+            let f1 = mode_field(self.model, mode, t1, &x1, &mut self.stats)?;
+            let r0 = rate(self.model, mode, i, self.t, &self.x, &f, &mut self.stats)?;
+            let r1 = rate(self.model, mode, i, t1, &x1, &f1, &mut self.stats)?;
+            if r.abs() > (r1 - r0).abs() {
+                return Ok(Direction::of_rate(r).map(|d| (d, 1)));
+            }
         }
         let c = curvature(self.model, mode, i, self.t, &self.x, &mut self.stats)?;
         if c.abs() <= 1e-6 * (1.0 + f.amax()).powi(2) {
@@ -444,8 +493,11 @@ where
                     (a.x, end, a.error)
                 }
                 Motion::Constrained { .. } => {
-                    let mut stage =
-                        |tt, xx: &State<N>| motion_velocity(model, motion, tt, xx, stats);
+                    let mut stage = ConstrainedStage {
+                        model,
+                        motion,
+                        stats,
+                    };
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
                     (a.x, a.f.map(|(f, ())| (f, None)), a.error)
                 }
@@ -499,12 +551,14 @@ where
     }
 
     /// Hairer's starting step: `h₀ = 0.01 ‖x‖/‖f‖`, refined by an explicit Euler probe so that
-    /// `h^{p+1} max(‖f‖, ‖f'‖) ≈ 0.01`.
+    /// `h^{p+1} max(‖f‖, ‖f'‖) ≈ 0.01`, in the norm of the error control (over the motion's
+    /// degrees of freedom).
     fn initial_step(&mut self) -> Result<f64, Error> {
         let (atol, rtol) = (self.opt.atol, self.opt.rtol);
         let zero = State::<N>::zeros();
-        let d0 = scaled_norm(&self.x, &self.x, &zero, atol, rtol);
-        let d1 = scaled_norm(&self.f, &self.x, &zero, atol, rtol);
+        let dof = self.motion.degrees_of_freedom(N);
+        let d0 = scaled_norm(&self.x, &self.x, &zero, atol, rtol, dof);
+        let d1 = scaled_norm(&self.f, &self.x, &zero, atol, rtol, dof);
         let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
             1e-6
         } else {
@@ -515,7 +569,7 @@ where
             .min((self.t_end - self.t).max(1e-300));
         let x1 = self.x + self.f * h0;
         let f1 = motion_velocity(self.model, self.motion, self.t + h0, &x1, &mut self.stats)?;
-        let d2 = scaled_norm(&(f1 - self.f), &self.x, &zero, atol, rtol) / h0;
+        let d2 = scaled_norm(&(f1 - self.f), &self.x, &zero, atol, rtol, dof) / h0;
         let order = f64::from(self.stepper.order());
         let h1 = if d1.max(d2) <= 1e-15 {
             (h0 * 1e-3).max(1e-6)

@@ -266,6 +266,7 @@ where
             state,
             self.opt.atol,
             self.opt.rtol,
+            N,
         ) <= 0.01
     }
 

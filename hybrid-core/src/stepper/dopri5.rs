@@ -100,7 +100,8 @@ impl<const N: usize> Stepper<N> for DormandPrince<N> {
         let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
         let (k7, extra) = field.eval(t + h, &x1)?;
         let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-        let error = scaled_norm(&err, x, &x1, self.atol, self.rtol);
+        let dof = field.degrees_of_freedom();
+        let error = scaled_norm(&err, x, &x1, self.atol, self.rtol, dof);
 
         let ydiff = x1 - x;
         let bspl = k1 * h - ydiff;

@@ -28,6 +28,14 @@ pub trait Rhs<const N: usize> {
 
     /// `f(t, x)` with its extra value, or the error that stops the step.
     fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Self::Extra), Error>;
+
+    /// The degrees of freedom of the motion `f` describes, over which an adaptive stepper takes
+    /// the RMS of its error estimate: `N` (the default) for a field on the whole state space,
+    /// fewer for a motion kept on a surface, whose component along the normal is fixed by the
+    /// surface rather than free to err.
+    fn degrees_of_freedom(&self) -> usize {
+        N
+    }
 }
 
 impl<F, const N: usize> Rhs<N> for F
@@ -79,13 +87,17 @@ pub trait Stepper<const N: usize> {
     fn interpolate(&self, theta: f64) -> State<N>;
 }
 
-/// Scaled RMS norm `sqrt(mean((e_i / (atol + rtol max(|a_i|, |b_i|)))²))` used by error control.
+/// Scaled RMS norm over `dof` degrees of freedom,
+/// `sqrt(Σ (e_i / (atol + rtol max(|a_i|, |b_i|)))² / dof)`, used by error control: `dof = N`
+/// is the mean over the components; a motion on a surface of codimension `k` has `N − k`
+/// (see [`Rhs::degrees_of_freedom`]).
 pub fn scaled_norm<const N: usize>(
     e: &State<N>,
     a: &State<N>,
     b: &State<N>,
     atol: f64,
     rtol: f64,
+    dof: usize,
 ) -> f64 {
     let mut sum = 0.0;
     for i in 0..N {
@@ -93,5 +105,5 @@ pub fn scaled_norm<const N: usize>(
         let r = e[i] / scale;
         sum += r * r;
     }
-    (sum / N.max(1) as f64).sqrt()
+    (sum / dof.max(1) as f64).sqrt()
 }
