@@ -138,6 +138,10 @@ fn let_then_derivatives<'a>(
     Some((lets, exprs.into_iter().collect::<Option<Vec<_>>>()?))
 }
 
+/// At most this many components of a sliding velocity are computed with a division each
+/// (`(fα − fβ)_k fβn / (−dn)`) rather than by one reciprocal and a product each.
+const MAX_VELOCITY_DIVISIONS: usize = 2;
+
 /// The `filippov_velocity` arm for surface `s` between `a` (α) and `b` (β), when the two
 /// fields can be subtracted symbolically: both modes bind the same `let`s (token for token)
 /// before their derivatives, so every name means the same in both, and the macro has the
@@ -148,8 +152,10 @@ fn let_then_derivatives<'a>(
 ///
 /// (Filippov's `r = fβn/(fβn − fαn)` is `q fβn`). `dn` is the difference's own normal
 /// component — symbolic when `∇h` is a unit vector, and then `q` of a single quotient is the
-/// inverted quotient — so `q` does not wait for `fβn`, and `(fα − fβ) q` runs beside it. Along a
-/// unit normal `±e_k` the component `v_k` is `∓∂h/∂t` exactly.
+/// inverted quotient — so `q` does not wait for `fβn`. Where `fβn` is cheap, a component is
+/// `fβ_k + (fα − fβ)_k fβn / (−dn)` instead, one division that waits for nothing the reduced
+/// field would not (see the body). Along a unit normal `±e_k` the component `v_k` is `∓∂h/∂t`
+/// exactly.
 fn velocity_arm(
     def: &ModelDef,
     n: usize,
@@ -188,17 +194,15 @@ fn velocity_arm(
         params: names.params,
         time_advances: false,
     };
-    // `dn` and `1/(−dn)`: the reciprocal is computed with the fields (it may need the `let`s),
-    // the rates outside their scope (a `let` may shadow a state or parameter).
     let h = &def.surfaces[s].expr;
     let normal = simplify::unit_normal(h, &fixed_time);
-    // `v_k = fβ_k + r (fα − fβ)_k`, without the sum where a part is zero; along a unit normal
-    // `±e_k` the motion keeps `h` constant exactly: `v_k = ∓∂h/∂t` (the rate of `h` along a zero
-    // field), so the sliding state does not drift off a flat surface by rounding.
-    // `(fα − fβ) q fβn` in the order that leaves the operand likely to come last for last
-    // (every stage waits for this product): `q` is a division by the state unless the
-    // difference is constant, `fβn` comes late when it holds a division of its own; so
-    // `((fα − fβ) fβn) q` only for a state-dependent difference and a `fβn` without division.
+    // How `(fα − fβ)_k fβn / (−dn)` is computed, for the latency of the stage (every stage
+    // waits for it): with `1/(−dn) = num/den` ([`simplify::negated_quotient`]), one division
+    // per component, `(fα − fβ)_k fβn num / den`, when `fβn` holds no division of its own (so
+    // the numerator is ready about when `den` is) and few components need it (divisions
+    // pipeline poorly); otherwise `q = num/den` once, beside `fβn`, and `(fα − fβ)_k q fβn` in
+    // the order that leaves the operand likely to come last for last: `q` is a division by the
+    // state unless the difference is constant, `fβn` comes late when it holds a division.
     let constant = diffs
         .iter()
         .flatten()
@@ -210,14 +214,58 @@ fn velocity_arm(
             .any(|t| matches!(t, proc_macro2::TokenTree::Punct(p) if p.as_char() == '/')),
         None => true,
     };
+    let scaled_components = diffs
+        .iter()
+        .enumerate()
+        .filter(|&(k, d)| !d.is_empty() && normal.is_none_or(|(j, _)| j != k))
+        .count();
+    let divide = !nb_divides && scaled_components <= MAX_VELOCITY_DIVISIONS;
     let q_last = !constant && !nb_divides;
+    // `dn`, and `num`, `den` of `1/(−dn)`: these are computed with the fields (they may need the
+    // `let`s), the rates outside their scope (a `let` may shadow a state or parameter).
+    let (dn, num, den) = match normal {
+        Some((k, positive)) => {
+            let (num, den) =
+                simplify::negated_quotient(simplify::signed(diffs[k].clone(), !positive));
+            let dn = if positive {
+                quote! { __hybrid_diff[#k] }
+            } else {
+                quote! { (-__hybrid_diff[#k]) }
+            };
+            (dn, num, den)
+        }
+        None => {
+            let d = match derivative(h, &fixed_time)? {
+                Deriv::Zero => quote! { 0.0 },
+                Deriv::Expr(d) => d,
+            };
+            (
+                quote! { { let __f: &::hybrid::State<#n> = &__hybrid_diff; #d } },
+                None,
+                quote! { f64::NAN },
+            )
+        }
+    };
+    let unit_numerator = num.is_none();
+    let num = num.unwrap_or_else(|| quote! { 1.0 });
+    let den_outside = match normal {
+        Some(_) => quote! { __hybrid_den },
+        None => quote! { (-__hybrid_dn) },
+    };
     let scaled = |k: usize| {
-        if q_last {
+        if divide && unit_numerator {
+            quote! { __hybrid_diff[#k] * __hybrid_nb / __hybrid_den }
+        } else if divide {
+            quote! { __hybrid_diff[#k] * __hybrid_nb * __hybrid_num / __hybrid_den }
+        } else if q_last {
             quote! { __hybrid_diff[#k] * __hybrid_nb * __hybrid_q }
         } else {
             quote! { __hybrid_diff[#k] * __hybrid_q * __hybrid_nb }
         }
     };
+    // `v_k = fβ_k + r (fα − fβ)_k`, without the sum where a part is zero; along a unit normal
+    // `±e_k` the motion keeps `h` constant exactly: `v_k = ∓∂h/∂t` (the rate of `h` along a zero
+    // field), so the sliding state does not drift off a flat surface by rounding.
     let velocity = diffs.iter().enumerate().map(|(k, d)| match normal {
         Some((j, positive)) if j == k => {
             let dt =
@@ -235,45 +283,27 @@ fn velocity_arm(
             quote! { __hybrid_fb[#k] + #scaled }
         }
     });
-    let (dn, inner_reciprocal, reciprocal) = match normal {
-        Some((k, positive)) => {
-            let q = simplify::negated_reciprocal(simplify::signed(diffs[k].clone(), !positive));
-            let dn = if positive {
-                quote! { __hybrid_diff[#k] }
-            } else {
-                quote! { (-__hybrid_diff[#k]) }
-            };
-            (dn, q, quote! { __hybrid_q })
-        }
-        None => {
-            let d = match derivative(h, &fixed_time)? {
-                Deriv::Zero => quote! { 0.0 },
-                Deriv::Expr(d) => d,
-            };
-            (
-                quote! { { let __f: &::hybrid::State<#n> = &__hybrid_diff; #d } },
-                quote! { f64::NAN },
-                quote! { (1.0 / (-__hybrid_dn)) },
-            )
-        }
-    };
+    let reciprocal =
+        (!divide).then(|| quote! { let __hybrid_q: f64 = __hybrid_num / __hybrid_den; });
     let enum_name = mode_enum(def);
     let (an, bn) = (&a.def.name, &b.def.name);
     Some(quote! {
         (#s, #enum_name::#an, #enum_name::#bn) => {
-            let (__hybrid_fb, __hybrid_diff, __hybrid_q) = {
+            let (__hybrid_fb, __hybrid_diff, __hybrid_num, __hybrid_den) = {
                 #(#lets)*
                 #(#fb_stmts)*
                 #(let #dv: f64 = #dv_exprs;)*
                 (
                     ::hybrid::State::<#n>::from([#(#fb),*]),
                     ::hybrid::State::<#n>::from([#(#dv),*]),
-                    #inner_reciprocal,
+                    #num,
+                    #den,
                 )
             };
             let __hybrid_nb: f64 = { let __f: &::hybrid::State<#n> = &__hybrid_fb; #rate };
             let __hybrid_dn: f64 = #dn;
-            let __hybrid_q: f64 = #reciprocal;
+            let __hybrid_den: f64 = #den_outside;
+            #reciprocal
             ::hybrid::FilippovVelocity {
                 velocity: ::hybrid::State::<#n>::from([#(#velocity),*]),
                 diff: __hybrid_diff,

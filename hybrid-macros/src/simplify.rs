@@ -29,7 +29,7 @@ pub struct Term<'a> {
     pub shape: Shape<'a>,
 }
 
-/// What a term is, as far as [`negated_reciprocal`], [`fold_literals`] and a surface's unit
+/// What a term is, as far as [`negated_quotient`], [`fold_literals`] and a surface's unit
 /// normal need to know.
 #[derive(Clone)]
 pub enum Shape<'a> {
@@ -237,20 +237,22 @@ pub fn sum(terms: &[Term]) -> TokenStream {
     }
 }
 
-/// `1/(−Σ)`: for a single quotient `±a/b` the inverted quotient `∓b/a` (one division instead
-/// of two), otherwise `1.0 / Σ'` with `Σ'` the sum of the terms with their signs flipped.
-pub fn negated_reciprocal(terms: Vec<Term>) -> TokenStream {
+/// `1/(−Σ)` as a quotient `num/den`: for a single quotient `±a/b` the inverted quotient
+/// `∓b/a` (`num = ∓b`, `den = a`: one division instead of two), otherwise `num = 1` (`None`)
+/// and `den = Σ'`, the sum of the terms with their signs flipped.
+pub fn negated_quotient(terms: Vec<Term>) -> (Option<TokenStream>, TokenStream) {
     if let [t] = terms.as_slice() {
-        if let Shape::Quotient(num, den) = &t.shape {
-            return if t.negative {
-                quote! { (#den / #num) }
+        if let Shape::Quotient(a, b) = &t.shape {
+            let inverted = if t.negative {
+                quote! { #b }
             } else {
-                quote! { (-(#den / #num)) }
+                quote! { (-#b) }
             };
+            return (Some(inverted), quote! { #a });
         }
     }
     let s = sum(&signed(terms, true));
-    quote! { (1.0 / (#s)) }
+    (None, quote! { (#s) })
 }
 
 /// `Some((k, positive))` when the gradient of `h` is `±e_k`: `h = ±x_k + c` with `c` constant

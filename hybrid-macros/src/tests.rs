@@ -265,7 +265,7 @@ fn symbolic_velocity_cancels_shared_terms() {
     for expected in [
         "let__hybrid_e0:f64=-(momentum/(i*c));",
         "let__hybrid_e1:f64=(level);",
-        "((i*c)/momentum),",
+        "(i*c),momentum,",
     ] {
         assert!(open_closed.contains(expected), "missing {expected}");
     }
@@ -306,14 +306,22 @@ fn symbolic_differences_cancel_shared_terms_and_add_literals() {
 
 #[test]
 fn the_reciprocal_of_a_single_quotient_is_inverted() {
-    let reciprocal = |src: &str| {
+    let quotient = |src: &str| {
         let e: syn::Expr = syn::parse_str(src).unwrap();
-        let text = crate::simplify::negated_reciprocal(crate::simplify::terms(&e)).to_string();
-        text.split_whitespace().collect::<String>()
+        let (num, den) = crate::simplify::negated_quotient(crate::simplify::terms(&e));
+        let text =
+            |t: proc_macro2::TokenStream| -> String { t.to_string().split_whitespace().collect() };
+        (num.map(text), text(den))
     };
     // 1/(−dn) for dn = −p/(I C) and dn = p/(I C).
-    assert_eq!(reciprocal("-(p / (i * c))"), "((i*c)/p)");
-    assert_eq!(reciprocal("p / (i * c)"), "(-((i*c)/p))");
+    assert_eq!(
+        quotient("-(p / (i * c))"),
+        (Some("(i*c)".into()), "p".into())
+    );
+    assert_eq!(
+        quotient("p / (i * c)"),
+        (Some("(-(i*c))".into()), "p".into())
+    );
     // Otherwise 1 over the sum with its signs flipped.
-    assert_eq!(reciprocal("2.0 - x"), "(1.0/(-(2.0)+(x)))");
+    assert_eq!(quotient("2.0 - x"), (None, "(-(2.0)+(x))".into()));
 }
