@@ -236,27 +236,45 @@ where
         beta,
         alpha_side,
     };
-    Ok((v, end.checked(surface, &motion, t, x)?))
+    match end.na_error(surface, &motion, t, x) {
+        None => Ok((v, end)),
+        Some(e) => Err(e),
+    }
 }
 
 impl<const N: usize> FilippovEnd<N> {
-    /// The point, or the error of a non-finite `fαn` (which [`filippov_stage`] leaves to the
-    /// end of the step) on `surface`, naming `motion` at `(t, x)`.
-    pub(crate) fn checked<M: core::fmt::Debug>(
-        self,
+    /// The error of a non-finite `fαn` (which [`filippov_stage`] leaves to the end of the
+    /// step) on `surface`, naming `motion` at `(t, x)`; `None` when `fαn` is finite. An
+    /// `Option` rather than a `Result` carrying the point: the caller branches on it without
+    /// the point making a round trip through memory behind the error's size.
+    #[inline]
+    pub(crate) fn na_error<M: Copy + core::fmt::Debug>(
+        &self,
         surface: usize,
         motion: &Motion<M>,
         t: f64,
         x: &State<N>,
-    ) -> Result<Self, Error> {
+    ) -> Option<Error> {
         if self.na.is_finite() {
-            Ok(self)
+            None
         } else {
-            Err(Error::NonFiniteSurface {
-                surface,
-                at: at(t, motion, x),
-            })
+            Some(non_finite_surface(surface, motion, t, x))
         }
+    }
+}
+
+/// The error of a non-finite rate of `surface` (cold: out of the step loop).
+#[cold]
+#[inline(never)]
+fn non_finite_surface<M: Copy + core::fmt::Debug, const N: usize>(
+    surface: usize,
+    motion: &Motion<M>,
+    t: f64,
+    x: &State<N>,
+) -> Error {
+    Error::NonFiniteSurface {
+        surface,
+        at: at(t, motion, x),
     }
 }
 

@@ -7,8 +7,8 @@ use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
-    direction_of, exit_values, exits_at, filippov_eval, gradient, motion_eval, rate, reset,
-    FilippovEnd, StageEnd,
+    direction_of, exit_values, exits_at, filippov_eval, filippov_exits, gradient, motion_eval,
+    rate, reset, Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -148,45 +148,29 @@ where
         }
     }
 
-    /// Handles an accepted step from `t` to `t1` with end state `x1`: finds the earliest event,
-    /// cuts the step there and applies it, or moves to the end of the step.
-    pub(super) fn advance(
-        &mut self,
-        t1: f64,
-        h: f64,
-        x1: State<N>,
-        end: Option<(State<N>, Option<StageEnd<N>>)>,
-    ) -> Result<Option<f64>, Error> {
-        let (f1, point) = match end {
-            Some(e) => e,
-            None => motion_eval(self.model, self.motion, t1, &x1, &mut self.stats)?,
-        };
-        let mut h1 = [0.0; S];
-        let mut r1 = [0.0; S];
-        for i in 0..S {
-            h1[i] = self.surface(i, t1, &x1)?;
-            if self.watch(i) != Watch::Ignore {
-                r1[i] = rate(
-                    self.model,
-                    self.motion.base_mode(),
-                    i,
-                    t1,
-                    &x1,
-                    &f1,
-                    &mut self.stats,
-                )?;
-            }
-        }
-        let e1 = exits_at(
-            self.model,
-            self.motion,
-            t1,
-            &x1,
-            point.as_ref(),
-            &mut self.stats,
-        )?;
+    /// Whether a watched function can have an event in the step that ends with switching
+    /// function values `h1`, rates `r1` and exit values `e1`: a watched surface past which the
+    /// end lies or whose rates say it was approached and left again, or an exit function that
+    /// is not positive at the end. Only then is the step searched ([`Self::earliest_event`]);
+    /// most steps have none of these.
+    fn may_have_event(&self, h1: &[f64; S], r1: &[f64; S], e1: &Exits) -> bool {
+        let surfaces = (0..S).any(|i| {
+            let side = f64::from(self.sides[i]);
+            self.watch(i) != Watch::Ignore
+                && (h1[i] * side <= 0.0 || (self.rates[i] * side < 0.0 && r1[i] * side > 0.0))
+        });
+        surfaces || (self.motion.is_sliding() && e1.iter().any(|&e| e <= 0.0))
+    }
 
-        // The earliest event in the step: (θ, watched function, direction of crossing).
+    /// The earliest event in the step of size `h` from the current point to the end values
+    /// `h1`, `r1`, `e1`: `(θ, watched function, direction of crossing)`.
+    fn earliest_event(
+        &mut self,
+        h: f64,
+        h1: &[f64; S],
+        r1: &[f64; S],
+        e1: &Exits,
+    ) -> Result<Option<(f64, Watched, Direction)>, Error> {
         let mut earliest: Option<(f64, Watched, Direction)> = None;
         // The plain sign change with the earliest secant estimate goes first, so that the
         // others are mostly dismissed by one evaluation at its crossing (below).
@@ -280,6 +264,60 @@ where
             }
         }
 
+        Ok(earliest)
+    }
+
+    /// Handles an accepted step from `t` to `t1` with end state `x1`: finds the earliest event,
+    /// cuts the step there and applies it, or moves to the end of the step.
+    pub(super) fn advance(
+        &mut self,
+        t1: f64,
+        h: f64,
+        x1: State<N>,
+        end: Option<(State<N>, Option<StageEnd<N>>)>,
+    ) -> Result<Option<f64>, Error> {
+        let (f1, point) = match end {
+            Some(e) => e,
+            None => motion_eval(self.model, self.motion, t1, &x1, &mut self.stats)?,
+        };
+        let mut h1 = [0.0; S];
+        let mut r1 = [0.0; S];
+        for i in 0..S {
+            h1[i] = self.surface(i, t1, &x1)?;
+            if self.watch(i) != Watch::Ignore {
+                r1[i] = rate(
+                    self.model,
+                    self.motion.base_mode(),
+                    i,
+                    t1,
+                    &x1,
+                    &f1,
+                    &mut self.stats,
+                )?;
+            }
+        }
+        let e1 = match (self.motion, &point) {
+            // The exit values the last stage left, without a detour through a `Result`.
+            (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
+                filippov_exits(alpha_side, p)
+            }
+            (Motion::Intersection { .. }, Some(StageEnd::Intersection(e))) => *e,
+            _ => exits_at(
+                self.model,
+                self.motion,
+                t1,
+                &x1,
+                point.as_ref(),
+                &mut self.stats,
+            )?,
+        };
+
+        // The earliest event in the step: (θ, watched function, direction of crossing).
+        let earliest = if self.may_have_event(&h1, &r1, &e1) {
+            self.earliest_event(h, &h1, &r1, &e1)?
+        } else {
+            None
+        };
         // An event inside an adaptive step is located on the dense output, which is a
         // 4th-order interpolant whose error peaks mid-step. Retry the step once, shortened to
         // end just past the event, where the interpolant meets the 5th-order solution: the

@@ -468,7 +468,9 @@ where
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
                     let end = match a.f {
                         Some((f, p)) => {
-                            let p = p.checked(surface, &motion, t + h_try, &a.x)?;
+                            if let Some(e) = p.na_error(surface, &motion, t + h_try, &a.x) {
+                                return Err(e);
+                            }
                             Some((f, Some(StageEnd::Filippov(p))))
                         }
                         None => None,
