@@ -153,10 +153,16 @@ where
     /// end lies or whose rates say it was approached and left again, or an exit function that
     /// is not positive at the end. Only then is the step searched ([`Self::earliest_event`]);
     /// most steps have none of these.
-    fn may_have_event(&self, h1: &[f64; S], r1: &[f64; S], e1: &Exits) -> bool {
+    fn may_have_event(
+        &self,
+        watched: &[bool; S],
+        h1: &[f64; S],
+        r1: &[f64; S],
+        e1: &Exits,
+    ) -> bool {
         let surfaces = (0..S).any(|i| {
             let side = f64::from(self.sides[i]);
-            self.watch(i) != Watch::Ignore
+            watched[i]
                 && (h1[i] * side <= 0.0 || (self.rates[i] * side < 0.0 && r1[i] * side > 0.0))
         });
         surfaces || (self.motion.is_sliding() && e1.iter().any(|&e| e <= 0.0))
@@ -282,9 +288,11 @@ where
         };
         let mut h1 = [0.0; S];
         let mut r1 = [0.0; S];
+        let mut watched = [false; S];
         for i in 0..S {
             h1[i] = self.surface(i, t1, &x1)?;
-            if self.watch(i) != Watch::Ignore {
+            watched[i] = self.watch(i) != Watch::Ignore;
+            if watched[i] {
                 r1[i] = rate(
                     self.model,
                     self.motion.base_mode(),
@@ -313,7 +321,7 @@ where
         };
 
         // The earliest event in the step: (θ, watched function, direction of crossing).
-        let earliest = if self.may_have_event(&h1, &r1, &e1) {
+        let earliest = if self.may_have_event(&watched, &h1, &r1, &e1) {
             self.earliest_event(h, &h1, &r1, &e1)?
         } else {
             None
