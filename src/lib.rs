@@ -82,7 +82,9 @@ pub use hybrid_core::*;
 /// `filippov_point` evaluates both fields in one function, and `filippov_velocity` gives
 /// Filippov's sliding velocity from the symbolic difference of the two fields: terms they share
 /// cancel before anything is evaluated (when both modes bind the same `let`s), so a sliding
-/// stage costs one field and the difference (see [`Model::filippov_velocity`]).
+/// stage costs one field and the difference (see [`Model::filippov_velocity`]); a component
+/// whose numerator `fα_k fβn − fβ_k fαn` expands to a single product is that product over
+/// `fβn − fαn` (constant fields give the reduced field, e.g. `2/(2 − x₁)`).
 pub use hybrid_macros::model;
 
 /// The README's examples, compiled and run as doc tests.

@@ -50,6 +50,20 @@ hybrid::model! {
 }
 
 hybrid::model! {
+    /// Fields whose sliding velocity along `y = 1/4` simplifies: Filippov's `v_x` times
+    /// `fβn − fαn = ±2` is the single product `∓4 a x z` (the constant parts cancel), so the macro
+    /// computes `v_x` as that product over the normal difference; `v_z`'s numerator has three
+    /// terms and takes the general form.
+    model Determinant {
+        param a: f64 = 0.7;
+        state x, y, z;
+        surface s = y - 0.25;
+        mode Lo where s < 0 { d(x) = -2.0 * a; d(y) = 1.0 - x * z; d(z) = a * x; }
+        mode Hi where s > 0 { d(x) = 2.0 * a; d(y) = -1.0 - x * z; d(z) = a * x + z; }
+    }
+}
+
+hybrid::model! {
     /// Modes whose `let`s differ: no symbolic difference.
     model Different {
         state x, y;
@@ -115,6 +129,46 @@ proptest! {
             );
             prop_assert_eq!(sym.nb, reference.nb, "{} {} {}", i, a, b);
             prop_assert!((sym.na - reference.na).abs() <= tol * fields, "{} {} {}", i, a, b);
+        }
+    }
+}
+
+proptest! {
+    /// Where the numerator of a component expands to one product, the velocity is that
+    /// product over `fβn − fαn`: it agrees with Filippov's formula to rounding (here `r` is
+    /// `(1 − x z)/2` or `(1 + x z)/2`, the fields and rates of order `1 + |x z|`).
+    #[test]
+    fn a_velocity_from_the_expanded_numerator_agrees_with_filippovs_formula(
+        x in -2.0..2.0f64,
+        z in -2.0..2.0f64,
+    ) {
+        use DeterminantMode::*;
+        let m = Determinant::default();
+        let p = vector![x, 0.25, z];
+        for (a, b) in [(Hi, Lo), (Lo, Hi)] {
+            let sym = m.filippov_velocity(0, a, b, 0.0, &p);
+            let reference = formula(&m, 0, a, b, 0.0, &p);
+            // v_x = −2 a x z exactly in real arithmetic.
+            let exact = -2.0 * m.a * x * z;
+            prop_assert!((sym.velocity[0] - exact).abs() <= 4.0 * f64::EPSILON * exact.abs());
+            let scale = (1.0 + (x * z).abs()) * (1.0 + p.amax());
+            prop_assert!(close(&sym.velocity, &reference.velocity, scale, 64.0 * f64::EPSILON));
+            prop_assert_eq!(sym.velocity[1], 0.0);
+        }
+    }
+}
+
+#[test]
+fn the_2d_sliding_velocity_is_the_reduced_field_to_the_bit() {
+    // Filippov's v₁ = 2 + (−2)(1 − x₁)/(2 − x₁) simplifies to 2/(2 − x₁), which the macro emits:
+    // the same operations as the reduced ODE's field.
+    use models::filippov2d::{Filippov2d, Filippov2dMode::*};
+    for k in 0..100 {
+        let x1 = f64::from(k) / 101.0;
+        let y = Filippov2d::state(x1, 0.0);
+        for (a, b) in [(Above, Below), (Below, Above)] {
+            let v = Filippov2d.filippov_velocity(0, a, b, 1.0, &y).velocity;
+            assert_eq!(v, vector![2.0 / (2.0 - x1), 0.0], "{a:?} {b:?} at {x1}");
         }
     }
 }

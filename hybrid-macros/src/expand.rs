@@ -154,8 +154,9 @@ const MAX_VELOCITY_DIVISIONS: usize = 2;
 /// component — symbolic when `∇h` is a unit vector, and then `q` of a single quotient is the
 /// inverted quotient — so `q` does not wait for `fβn`. Where `fβn` is cheap, a component is
 /// `fβ_k + (fα − fβ)_k fβn / (−dn)` instead, one division that waits for nothing the reduced
-/// field would not (see the body). Along a unit normal `±e_k` the component `v_k` is `∓∂h/∂t`
-/// exactly.
+/// field would not (see the body), and where `v_k (−dn)` expands to one product
+/// ([`simplify::cross`]) the component is that product over `−dn`. Along a unit normal `±e_k`
+/// the component `v_k` is `∓∂h/∂t` exactly.
 fn velocity_arm(
     def: &ModelDef,
     n: usize,
@@ -246,6 +247,39 @@ fn velocity_arm(
             )
         }
     };
+    // Where the denominator is a plain sum and `h` does not move with time, a component whose
+    // numerator `fβ_k (−dn) + (fα − fβ)_k fβn` (Filippov's `v_k` times `−dn`, the determinant
+    // `fα_k fβn − fβ_k fαn`) expands to a single product is that product over `−dn`: one
+    // division, as in a hand-reduced field (for constant fields, `2/(2 − x₁)`).
+    let steady = simplify::unit_normal(h, names).is_some();
+    let cross: Vec<Option<TokenStream>> = (0..n)
+        .map(|k| match normal {
+            Some((j, positive))
+                if j != k
+                    && steady
+                    && num.is_none()
+                    && !diffs[k].is_empty()
+                    && scaled_components <= MAX_VELOCITY_DIVISIONS =>
+            {
+                let fb_k = simplify::polynomial(&simplify::terms(exprs_b[k]))?;
+                let minus_dn = simplify::polynomial(&simplify::signed(diffs[j].clone(), positive))?;
+                let d_k = simplify::polynomial(&diffs[k])?;
+                let nb = simplify::signed(simplify::terms(exprs_b[j]), !positive);
+                let nb = simplify::polynomial(&nb)?;
+                match simplify::cross(&fb_k, &minus_dn, &d_k, &nb).as_slice() {
+                    [] => Some(quote! { 0.0 }),
+                    [m] => simplify::monomial_tokens(m),
+                    _ => None,
+                }
+            }
+            _ => None,
+        })
+        .collect();
+    let cross_names: Vec<Ident> = (0..n)
+        .filter(|&k| cross[k].is_some())
+        .map(|k| format_ident!("__hybrid_c{}", k))
+        .collect();
+    let cross_exprs = cross.iter().flatten();
     let unit_numerator = num.is_none();
     let num = num.unwrap_or_else(|| quote! { 1.0 });
     let den_outside = match normal {
@@ -277,6 +311,10 @@ fn velocity_arm(
             }
         }
         _ if d.is_empty() => quote! { __hybrid_fb[#k] },
+        _ if cross[k].is_some() => {
+            let c = format_ident!("__hybrid_c{}", k);
+            quote! { #c / __hybrid_den }
+        }
         _ if simplify::is_zero_literal(exprs_b[k]) => scaled(k),
         _ => {
             let scaled = scaled(k);
@@ -289,7 +327,7 @@ fn velocity_arm(
     let (an, bn) = (&a.def.name, &b.def.name);
     Some(quote! {
         (#s, #enum_name::#an, #enum_name::#bn) => {
-            let (__hybrid_fb, __hybrid_diff, __hybrid_num, __hybrid_den) = {
+            let (__hybrid_fb, __hybrid_diff, __hybrid_num, __hybrid_den, (#(#cross_names,)*)) = {
                 #(#lets)*
                 #(#fb_stmts)*
                 #(let #dv: f64 = #dv_exprs;)*
@@ -298,6 +336,7 @@ fn velocity_arm(
                     ::hybrid::State::<#n>::from([#(#dv),*]),
                     #num,
                     #den,
+                    (#(#cross_exprs,)*),
                 )
             };
             let __hybrid_nb: f64 = { let __f: &::hybrid::State<#n> = &__hybrid_fb; #rate };

@@ -8,6 +8,14 @@
 //! same way, every name meaning the same in both — cancels in their difference before anything
 //! is evaluated: modes that differ in one force or one input differ by that force or input.
 //! The floating-point literals left in a difference are added up at expansion time.
+//!
+//! A sum can also be read as a polynomial in its factors ([`polynomial`]): each term a product
+//! of a coefficient (its literal factors multiplied) and atoms (the other factors, a quotient or
+//! a parenthesised sum being one atom), equal products collected whatever the order of their
+//! factors. [`cross`] expands `a b + c d`, which for Filippov's numerator
+//! `fβ_k (−dn) + (fα − fβ)_k fβn` can collapse to one product: the coefficients are multiplied
+//! and added in `f64` at expansion time, so the result differs from evaluating the expression
+//! as written by rounding only.
 
 use crate::rate::{derivative, Deriv, Names};
 use proc_macro2::TokenStream;
@@ -272,4 +280,145 @@ pub fn unit_normal(h: &Expr, names: &Names) -> Option<(usize, bool)> {
         }
     }
     found
+}
+
+/// A product `c · a₁ · a₂ ⋯` of a coefficient and atoms (factors that are not literals, by
+/// their tokens, sorted by text so that equal products compare equal).
+#[derive(Clone)]
+pub struct Monomial {
+    coefficient: f64,
+    atoms: Vec<(String, TokenStream)>,
+}
+
+/// A sum of terms read as a polynomial in its atoms: each term a product of literals and
+/// other factors (a factor that is a sum or a quotient is one atom). `None` when a literal
+/// does not parse.
+pub fn polynomial(terms: &[Term]) -> Option<Vec<Monomial>> {
+    let mut out = Vec::new();
+    for t in terms {
+        let mut m = Monomial {
+            coefficient: 1.0,
+            atoms: Vec::new(),
+        };
+        // The term's sign holds the signs of its factors too: the source's own are multiplied
+        // in by `factors`, so only the sign from outside the term is applied here.
+        let negative = match t.shape {
+            Shape::Literal(v) => {
+                m.coefficient = v;
+                t.negative
+            }
+            _ => {
+                factors(t.source, &mut m)?;
+                t.negative != unsigned(t.source).0
+            }
+        };
+        if negative {
+            m.coefficient = -m.coefficient;
+        }
+        m.atoms.sort_by(|a, b| a.0.cmp(&b.0));
+        out.push(m);
+    }
+    Some(combine(out))
+}
+
+/// Multiplies the factors of the product `e` (its signs included) into `m`.
+fn factors(e: &Expr, m: &mut Monomial) -> Option<()> {
+    match e {
+        Expr::Binary(b) if matches!(b.op, BinOp::Mul(_)) => {
+            factors(&b.left, m)?;
+            factors(&b.right, m)
+        }
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => {
+            m.coefficient = -m.coefficient;
+            factors(&u.expr, m)
+        }
+        Expr::Paren(p)
+            if is_product(&p.expr) || is_negation(&p.expr) || matches!(*p.expr, Expr::Lit(_)) =>
+        {
+            factors(&p.expr, m)
+        }
+        Expr::Paren(p) => {
+            atom(&p.expr, m);
+            Some(())
+        }
+        Expr::Group(g) => factors(&g.expr, m),
+        Expr::Lit(l) => match &l.lit {
+            Lit::Float(f) => {
+                m.coefficient *= f.base10_parse::<f64>().ok()?;
+                Some(())
+            }
+            _ => {
+                atom(e, m);
+                Some(())
+            }
+        },
+        _ => {
+            atom(e, m);
+            Some(())
+        }
+    }
+}
+
+/// Multiplies the atom `e` into `m`, its signs into the coefficient.
+fn atom(e: &Expr, m: &mut Monomial) {
+    let (negative, tokens, _) = factor(e);
+    if negative {
+        m.coefficient = -m.coefficient;
+    }
+    m.atoms.push((tokens.to_string(), tokens));
+}
+
+/// The monomials with equal atoms added up (coefficients in `f64`, at expansion time), those
+/// whose coefficients cancel dropped.
+fn combine(monomials: Vec<Monomial>) -> Vec<Monomial> {
+    let mut out: Vec<Monomial> = Vec::new();
+    for m in monomials {
+        let same = |o: &Monomial| {
+            o.atoms.len() == m.atoms.len() && o.atoms.iter().zip(&m.atoms).all(|(a, b)| a.0 == b.0)
+        };
+        match out.iter_mut().find(|o| same(o)) {
+            Some(o) => o.coefficient += m.coefficient,
+            None => out.push(m),
+        }
+    }
+    out.retain(|m| m.coefficient != 0.0);
+    out
+}
+
+/// `Σ aᵢ bⱼ + Σ cₖ dₗ`, expanded: the polynomial `a·b + c·d`.
+pub fn cross(a: &[Monomial], b: &[Monomial], c: &[Monomial], d: &[Monomial]) -> Vec<Monomial> {
+    let mut out = Vec::new();
+    for (p, q) in [(a, b), (c, d)] {
+        for x in p {
+            for y in q {
+                let mut atoms: Vec<_> = x.atoms.iter().chain(&y.atoms).cloned().collect();
+                atoms.sort_by(|u, v| u.0.cmp(&v.0));
+                out.push(Monomial {
+                    coefficient: x.coefficient * y.coefficient,
+                    atoms,
+                });
+            }
+        }
+    }
+    combine(out)
+}
+
+/// A monomial as an expression, `None` when its coefficient is not finite (a product of
+/// literals that overflows is left to the code as written).
+pub fn monomial_tokens(m: &Monomial) -> Option<TokenStream> {
+    if !m.coefficient.is_finite() {
+        return None;
+    }
+    let c = proc_macro2::Literal::f64_unsuffixed(m.coefficient.abs());
+    let mut atoms = m.atoms.iter().map(|(_, t)| t);
+    let product = match atoms.next() {
+        None => quote! { #c },
+        Some(first) if m.coefficient.abs() == 1.0 => quote! { #first #(* #atoms)* },
+        Some(first) => quote! { #c * #first #(* #atoms)* },
+    };
+    Some(if m.coefficient < 0.0 {
+        quote! { (-(#product)) }
+    } else {
+        quote! { (#product) }
+    })
 }

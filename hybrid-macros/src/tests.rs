@@ -325,3 +325,39 @@ fn the_reciprocal_of_a_single_quotient_is_inverted() {
     // Otherwise 1 over the sum with its signs flipped.
     assert_eq!(quotient("2.0 - x"), (None, "(-(2.0)+(x))".into()));
 }
+
+/// `a b + c d` expanded, as compact text of its monomials.
+fn cross(a: &str, b: &str, c: &str, d: &str) -> Vec<String> {
+    let poly = |src: &str| {
+        let e: syn::Expr = syn::parse_str(src).unwrap();
+        crate::simplify::polynomial(&crate::simplify::terms(&e)).unwrap()
+    };
+    crate::simplify::cross(&poly(a), &poly(b), &poly(c), &poly(d))
+        .iter()
+        .map(|m| {
+            let t = crate::simplify::monomial_tokens(m).unwrap().to_string();
+            t.split_whitespace().collect()
+        })
+        .collect()
+}
+
+#[test]
+fn expanded_numerators_collect_like_products() {
+    // The 2-D system: 2 (2 − x) + (−2)(1 − x) = 2.
+    assert_eq!(cross("2.0", "2.0 - x", "-2.0", "1.0 - x"), ["(2.0)"]);
+    // Literal factors multiply into the coefficient; factors commute; signs of factors count.
+    assert_eq!(
+        cross("-2.0 * a", "2.0", "2.0 * a + 2.0 * a", "1.0 - x * z"),
+        ["(-(4.0*a*x*z))"]
+    );
+    assert_eq!(
+        cross("x * z", "1.0", "(-z) * x", "1.0"),
+        Vec::<String>::new()
+    );
+    assert_eq!(cross("(2.0) * x", "y", "y", "x"), ["(3.0*x*y)"]);
+    // In a product, a quotient or a parenthesised sum is one factor.
+    assert_eq!(
+        cross("u / v", "y", "3.0 * (p + q)", "2.0"),
+        ["((u/v)*y)", "(6.0*(p+q))"]
+    );
+}
