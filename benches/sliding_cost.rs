@@ -13,12 +13,15 @@
 //! model's own coordinates, separates the cost of the extra dimension from that of the sliding
 //! machinery.
 //!
-//! `cargo bench --bench sliding_cost`; ratios in BENCHMARKS.md.
+//! `cargo bench --bench sliding_cost`; ratios in BENCHMARKS.md. After the criterion groups it
+//! prints the engine/limit ratios timed interleaved ([`interleaved`]), the steadier measure.
 
+#[path = "common/interleaved.rs"]
+mod interleaved;
 #[path = "../examples/models/mod.rs"]
 mod models;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use hybrid::{simulate, Motion, Options};
 use models::evaporator::{
     Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode,
@@ -264,4 +267,18 @@ fn chain(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench, chain);
-criterion_main!(benches);
+
+/// The criterion groups, then the engine/limit ratios timed interleaved (400 rounds under
+/// `cargo bench`; 2, unoptimised, in the test run of `cargo test --all-targets`, where
+/// criterion runs each benchmark once): criterion times the engine and the reduced ODE seconds apart, and on this
+/// machine their ratio moves with the other load by 10–15 % between runs.
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    if std::env::args().any(|a| a == "--bench") {
+        print!("{}", interleaved::sliding_ratios(400));
+    } else {
+        let table = interleaved::sliding_ratios(2);
+        print!("(test run, not a measurement)\n{table}");
+    }
+}

@@ -1,98 +1,19 @@
-//! Engine against the reduced ODE on the surface, timed interleaved: batches of runs of the
-//! engine and of the limit alternate, `rounds` times, and each keeps its fastest batch. On a
-//! machine whose other load comes and goes, the minima of interleaved batches move by about 1 %
-//! between invocations where criterion's medians of separately timed benchmarks move by 10–15 %,
-//! so this is the measure for comparing two versions of the engine (BENCHMARKS.md, section 2).
-//! The published tables themselves come from `cargo bench`.
+//! Engine against the reduced ODE on the surface, timed interleaved (see
+//! `benches/common/interleaved.rs`): the measure for comparing two versions of the engine
+//! (BENCHMARKS.md, section 2). `cargo bench --bench sliding_cost` prints the same table after
+//! its criterion groups.
 //!
-//! `cargo run --release --example sliding_ratio [rounds]` (default 400, about 40 s): the
-//! evaporator from the start of its sliding for 200 time units, and the 2-D closed-form
-//! system sliding from `t = 1` to `t = 1.7` (also from `t = 1` to `1 + 1e-7`, one step: the
-//! fixed cost of a run).
+//! `cargo run --release --example sliding_ratio [rounds]` (default 400, about 40 s).
 
+#[path = "../benches/common/interleaved.rs"]
+mod interleaved;
 mod models;
-
-use hybrid::{simulate, Options};
-use models::evaporator::{
-    Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
-};
-use models::filippov2d::{
-    Filippov2d, Filippov2dMode, Filippov2dOnSurface, Filippov2dOnSurfaceMode,
-};
-use std::hint::black_box;
-use std::time::Instant;
-
-/// The fastest of `rounds` batches of `n` calls of each of `runs`, interleaved, in µs per call.
-fn fastest<const K: usize>(rounds: usize, runs: [(usize, &dyn Fn()); K]) -> [f64; K] {
-    let mut best = [f64::INFINITY; K];
-    for _ in 0..rounds {
-        for (k, (n, run)) in runs.iter().enumerate() {
-            let start = Instant::now();
-            for _ in 0..*n {
-                run();
-            }
-            best[k] = best[k].min(start.elapsed().as_secs_f64() * 1e6 / *n as f64);
-        }
-    }
-    best
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rounds: usize = match std::env::args().nth(1) {
         Some(a) => a.parse()?,
         None => 400,
     };
-    let opts = Options {
-        save_steps: false,
-        ..Options::default()
-    };
-    let m = Evaporator::default();
-    let r = Reference::new(&m);
-    let (t0, t1) = (r.t_slide, r.t_slide + 200.0);
-    let x0 = Evaporator::state(m.lth, r.p_slide);
-    let on = EvaporatorOnSurface::default();
-    let p0 = EvaporatorOnSurface::state(r.p_slide);
-    let y0 = Filippov2d::state(0.0, 0.0);
-    let z0 = Filippov2dOnSurface::state(0.0);
-    let engine_2d = |t_end: f64| {
-        let run = simulate(&Filippov2d, Filippov2dMode::Above, 1.0, y0, t_end, &opts);
-        black_box(run.expect("the 2-D system slides"));
-    };
-    let reduced_2d = |t_end: f64| {
-        let mode = Filippov2dOnSurfaceMode::Sliding;
-        let run = simulate(black_box(&Filippov2dOnSurface), mode, 1.0, z0, t_end, &opts);
-        black_box(run.expect("the reduced ODE runs"));
-    };
-    let [ev, ev_reduced, d2, d2_reduced, d2_one, d2_one_reduced] = fastest(
-        rounds,
-        [
-            (200, &|| {
-                let run = simulate(black_box(&m), EvaporatorMode::Open, t0, x0, t1, &opts);
-                black_box(run.expect("the evaporator slides"));
-            }),
-            (200, &|| {
-                let mode = EvaporatorOnSurfaceMode::Sliding;
-                let run = simulate(black_box(&on), mode, t0, p0, t1, &opts);
-                black_box(run.expect("the reduced ODE runs"));
-            }),
-            (2000, &|| engine_2d(1.7)),
-            (2000, &|| reduced_2d(1.7)),
-            (2000, &|| engine_2d(1.0 + 1e-7)),
-            (2000, &|| reduced_2d(1.0 + 1e-7)),
-        ],
-    );
-    println!("fastest of {rounds} interleaved batches, µs per run (engine / reduced ODE = ratio)");
-    println!(
-        "evaporator, 200 time units: {ev:.3} / {ev_reduced:.3} = {:.3}",
-        ev / ev_reduced
-    );
-    println!(
-        "2-D, t = 1 to 1.7:          {d2:.3} / {d2_reduced:.3} = {:.3}",
-        d2 / d2_reduced
-    );
-    println!(
-        "2-D, one step (fixed cost): {d2_one:.3} / {d2_one_reduced:.3} = {:.3}",
-        d2_one / d2_one_reduced
-    );
+    print!("{}", interleaved::sliding_ratios(rounds));
     Ok(())
 }
