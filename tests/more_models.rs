@@ -8,6 +8,7 @@ use hybrid::{simulate, EventKind, Motion, Options};
 use models::relay::{Relay, RelayMode};
 use models::smc::{SlidingModeControl, SlidingModeControlMode};
 use models::stick_slip::{StickSlip, StickSlipMode};
+use proptest::prelude::*;
 
 fn tight() -> Options {
     Options {
@@ -107,6 +108,34 @@ fn relay_slides_until_the_internal_state_outgrows_the_relay() {
         traj.last.x[0]
     );
     assert!((traj.last.x[1] - exact_x2).abs() < 1e-9);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 100, ..ProptestConfig::default() })]
+
+    /// From `x₁ = 1/2` and random internal states (small enough for the output to reach the
+    /// surface before `x₂ = 1`) and tolerances, the relay slides once and leaves once, at
+    /// `t = ln(1/x₂(0))/a`, where the leaving field's normal component `x₂ − 1` is a
+    /// difference of nearly equal numbers: its sign at the located exit is rounding, which must
+    /// not restart the sliding.
+    #[test]
+    fn the_relay_leaves_its_sliding_once_at_the_closed_form_time(
+        x2_0 in 0.05f64..0.4,
+        tol_exp in 6.0f64..12.0,
+    ) {
+        let m = Relay::default();
+        let tol = 10f64.powf(-tol_exp);
+        let opts = Options { rtol: tol, atol: tol, save_steps: false, ..Options::default() };
+        let t_exit = (1.0 / x2_0).ln() / m.a;
+        let traj = simulate(&m, RelayMode::Down, 0.0, Relay::state(0.5, x2_0), t_exit + 0.5, &opts)
+            .unwrap();
+        let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
+        prop_assert_eq!(kinds, vec![EventKind::SlidingStart, EventKind::SlidingEnd]);
+        // The exit time comes from integrating x₂' = a x₂ for up to 60 time units: within the
+        // global error, which for this growing solution is about 100 tol (asserted at 1e3).
+        prop_assert!((traj.events[1].t - t_exit).abs() < 1e3 * tol * t_exit.max(1.0),
+            "exit {} vs {} (tol {:e})", traj.events[1].t, t_exit, tol);
+    }
 }
 
 /// At the relay's exit point the field of `Down` is tangent to the surface, and its normal
