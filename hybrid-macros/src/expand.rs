@@ -247,10 +247,8 @@ fn velocity_arm(
             )
         }
     };
-    // Where the denominator is a plain sum and `h` does not move with time, a component whose
-    // numerator `fβ_k (−dn) + (fα − fβ)_k fβn` (Filippov's `v_k` times `−dn`, the determinant
-    // `fα_k fβn − fβ_k fαn`) expands to a single product is that product over `−dn`: one
-    // division, as in a hand-reduced field (for constant fields, `2/(2 − x₁)`).
+    // Where the denominator is a plain sum and `h` does not move with time, components whose
+    // numerator collapses to one product are that product over `−dn` ([`cross_numerator`]).
     let steady = simplify::unit_normal(h, names).is_some();
     let cross: Vec<Option<TokenStream>> = (0..n)
         .map(|k| match normal {
@@ -261,16 +259,7 @@ fn velocity_arm(
                     && !diffs[k].is_empty()
                     && scaled_components <= MAX_VELOCITY_DIVISIONS =>
             {
-                let fb_k = simplify::polynomial(&simplify::terms(exprs_b[k]))?;
-                let minus_dn = simplify::polynomial(&simplify::signed(diffs[j].clone(), positive))?;
-                let d_k = simplify::polynomial(&diffs[k])?;
-                let nb = simplify::signed(simplify::terms(exprs_b[j]), !positive);
-                let nb = simplify::polynomial(&nb)?;
-                match simplify::cross(&fb_k, &minus_dn, &d_k, &nb).as_slice() {
-                    [] => Some(quote! { 0.0 }),
-                    [m] => simplify::monomial_tokens(m),
-                    _ => None,
-                }
+                cross_numerator(&exprs_b, &diffs, k, (j, positive))
             }
             _ => None,
         })
@@ -351,6 +340,29 @@ fn velocity_arm(
             }
         }
     })
+}
+
+/// The numerator of component `k` of the sliding velocity along the unit normal `±e_j`
+/// (`(j, positive)`) of a surface that does not move with time, when it is one product:
+/// `fβ_k (−dn) + (fα − fβ)_k fβn` (Filippov's `v_k` times `−dn`, the determinant
+/// `fα_k fβn − fβ_k fαn`) expanded as a polynomial ([`simplify::cross`]), with `fβn = ±fβ_j` and
+/// `−dn = ∓(fα − fβ)_j`. Then `v_k` is one division, as in a hand-reduced field (for constant
+/// fields, `2/(2 − x₁)`); `0.0` when the numerator cancels altogether; `None` otherwise.
+fn cross_numerator(
+    exprs_b: &[&syn::Expr],
+    diffs: &[Vec<simplify::Term>],
+    k: usize,
+    (j, positive): (usize, bool),
+) -> Option<TokenStream> {
+    let fb_k = simplify::polynomial(&simplify::terms(exprs_b[k]))?;
+    let minus_dn = simplify::polynomial(&simplify::signed(diffs[j].clone(), positive))?;
+    let d_k = simplify::polynomial(&diffs[k])?;
+    let nb = simplify::polynomial(&simplify::signed(simplify::terms(exprs_b[j]), !positive))?;
+    match simplify::cross(&fb_k, &minus_dn, &d_k, &nb).as_slice() {
+        [] => Some(quote! { 0.0 }),
+        [m] => simplify::monomial_tokens(m),
+        _ => None,
+    }
 }
 
 /// `Model::filippov_point`: one arm per surface and ordered pair of neighbouring region modes,

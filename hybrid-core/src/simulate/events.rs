@@ -149,30 +149,33 @@ where
     }
 
     /// Whether a watched function can have an event in the step that ends with switching
-    /// function values `h1`, rates `r1` and exit values `e1`: a watched surface past which the
+    /// function values `h1`, rates `r1` and exit values `e1` (`watched`: each surface's watch in
+    /// the current motion): a watched surface past which the
     /// end lies or whose rates say it was approached and left again, or an exit function that
     /// is not positive at the end. Only then is the step searched ([`Self::earliest_event`]);
     /// most steps have none of these.
     fn may_have_event(
         &self,
-        watched: &[bool; S],
+        watched: &[Watch; S],
         h1: &[f64; S],
         r1: &[f64; S],
         e1: &Exits,
     ) -> bool {
         let surfaces = (0..S).any(|i| {
             let side = f64::from(self.sides[i]);
-            watched[i]
+            watched[i] != Watch::Ignore
                 && (h1[i] * side <= 0.0 || (self.rates[i] * side < 0.0 && r1[i] * side > 0.0))
         });
         surfaces || (self.motion.is_sliding() && e1.iter().any(|&e| e <= 0.0))
     }
 
     /// The earliest event in the step of size `h` from the current point to the end values
-    /// `h1`, `r1`, `e1`: `(θ, watched function, direction of crossing)`.
+    /// `h1`, `r1`, `e1` (`watched` as for [`Self::may_have_event`]): `(θ, watched function,
+    /// direction of crossing)`.
     fn earliest_event(
         &mut self,
         h: f64,
+        watched: &[Watch; S],
         h1: &[f64; S],
         r1: &[f64; S],
         e1: &Exits,
@@ -183,7 +186,7 @@ where
         let first = (0..S)
             .filter(|&i| {
                 let side = f64::from(self.sides[i]);
-                self.watch(i) != Watch::Ignore && self.hs[i] * side > 0.0 && h1[i] * side <= 0.0
+                watched[i] != Watch::Ignore && self.hs[i] * side > 0.0 && h1[i] * side <= 0.0
             })
             .map(|i| (self.hs[i] / (self.hs[i] - h1[i]), i))
             .min_by(|a, b| a.0.total_cmp(&b.0))
@@ -196,7 +199,7 @@ where
         for w in candidates {
             let (g0, g1, side, excursion, dir) = match w {
                 Watched::Surface(i) => {
-                    let watch = self.watch(i);
+                    let watch = watched[i];
                     if watch == Watch::Ignore {
                         continue;
                     }
@@ -288,11 +291,11 @@ where
         };
         let mut h1 = [0.0; S];
         let mut r1 = [0.0; S];
-        let mut watched = [false; S];
+        let mut watched = [Watch::Ignore; S];
         for i in 0..S {
             h1[i] = self.surface(i, t1, &x1)?;
-            watched[i] = self.watch(i) != Watch::Ignore;
-            if watched[i] {
+            watched[i] = self.watch(i);
+            if watched[i] != Watch::Ignore {
                 r1[i] = rate(
                     self.model,
                     self.motion.base_mode(),
@@ -322,7 +325,7 @@ where
 
         // The earliest event in the step: (θ, watched function, direction of crossing).
         let earliest = if self.may_have_event(&watched, &h1, &r1, &e1) {
-            self.earliest_event(h, &h1, &r1, &e1)?
+            self.earliest_event(h, &watched, &h1, &r1, &e1)?
         } else {
             None
         };
