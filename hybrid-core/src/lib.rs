@@ -4,7 +4,7 @@
 //! own vector fields, switching surfaces `h(t, x) = 0` between them, and jumps that reset the
 //! state — and it follows motion *on* a switching surface (sliding modes) without chattering.
 //!
-//! A model implements [`Model`]; [`simulate`] runs it with [`Options`] and returns a
+//! A model implements [`Model`]; [`simulate()`] runs it with [`Options`] and returns a
 //! [`Trajectory`] (accepted steps, dense-output samples, the event log, statistics) or a typed
 //! [`Error`].
 //!

@@ -180,7 +180,7 @@ pub(crate) struct FilippovEnd<const N: usize> {
 /// The velocity `v = fβ + (fα − fβ) r` of sliding on `surface` between `alpha` and `beta` at
 /// `(t, x)` as a stage of a step evaluates it, with what the driver keeps of the point: `v` and
 /// `fβn` checked for finiteness (a non-finite field makes `v` non-finite), `fαn` left to
-/// [`FilippovEnd::checked`] where the end of the step reads it — the stages before the last
+/// [`FilippovEnd::na_error`] where the end of the step reads it — the stages before the last
 /// need neither it nor `fα − fβ`, and then the compiler does not compute them there.
 /// `alpha_side` names the motion in an error.
 #[allow(clippy::too_many_arguments)]
