@@ -64,6 +64,17 @@ hybrid::model! {
 }
 
 hybrid::model! {
+    /// `Determinant` with the surface's sign flipped (`∇h = −e_y`).
+    model DeterminantFlipped {
+        param a: f64 = 0.7;
+        state x, y, z;
+        surface s = 0.25 - y;
+        mode Lo where s > 0 { d(x) = -2.0 * a; d(y) = 1.0 - x * z; d(z) = a * x; }
+        mode Hi where s < 0 { d(x) = 2.0 * a; d(y) = -1.0 - x * z; d(z) = a * x + z; }
+    }
+}
+
+hybrid::model! {
     /// Modes whose `let`s differ: no symbolic difference.
     model Different {
         state x, y;
@@ -154,6 +165,19 @@ proptest! {
             let scale = (1.0 + (x * z).abs()) * (1.0 + p.amax());
             prop_assert!(close(&sym.velocity, &reference.velocity, scale, 64.0 * f64::EPSILON));
             prop_assert_eq!(sym.velocity[1], 0.0);
+        }
+        // The same along the flipped normal: the same velocity.
+        let flipped = DeterminantFlipped::default();
+        for (a, b) in [
+            (DeterminantFlippedMode::Hi, DeterminantFlippedMode::Lo),
+            (DeterminantFlippedMode::Lo, DeterminantFlippedMode::Hi),
+        ] {
+            let v = flipped.filippov_velocity(0, a, b, 0.0, &p).velocity;
+            let exact = -2.0 * m.a * x * z;
+            prop_assert!((v[0] - exact).abs() <= 4.0 * f64::EPSILON * exact.abs());
+            let reference = formula(&flipped, 0, a, b, 0.0, &p).velocity;
+            let scale = (1.0 + (x * z).abs()) * (1.0 + p.amax());
+            prop_assert!(close(&v, &reference, scale, 64.0 * f64::EPSILON));
         }
     }
 }
