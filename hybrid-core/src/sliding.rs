@@ -440,11 +440,28 @@ where
 }
 
 /// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
-pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovEnd<N>) -> Exits {
+fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovEnd<N>) -> Exits {
     let s = f64::from(alpha_side);
     let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
     (e[0], e[1]) = (-s * p.na, s * p.nb);
     e
+}
+
+/// Exit values of `motion` from `point`, the end of a stage evaluated for that motion, when it
+/// holds them (Filippov sliding, an intersection). Plain values rather than a `Result`: on the
+/// step loop's path they do not make a round trip through memory behind the error's size.
+#[inline]
+pub(crate) fn known_exits<M, const N: usize>(
+    motion: Motion<M>,
+    point: Option<&StageEnd<N>>,
+) -> Option<Exits> {
+    match (motion, point) {
+        (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
+            Some(filippov_exits(alpha_side, p))
+        }
+        (Motion::Intersection { .. }, Some(StageEnd::Intersection(e))) => Some(*e),
+        _ => None,
+    }
 }
 
 /// Exit values of `motion` at `(t, x)`, from `point` when it was evaluated there.
@@ -459,12 +476,9 @@ pub(crate) fn exits_at<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    match (motion, point) {
-        (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
-            Ok(filippov_exits(alpha_side, p))
-        }
-        (Motion::Intersection { .. }, Some(StageEnd::Intersection(e))) => Ok(*e),
-        _ => exit_values(model, motion, t, x, stats),
+    match known_exits(motion, point) {
+        Some(e) => Ok(e),
+        None => exit_values(model, motion, t, x, stats),
     }
 }
 

@@ -7,8 +7,8 @@ use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
-    direction_of, exit_values, exits_at, filippov_eval, filippov_exits, gradient, motion_eval,
-    rate, reset, Exits, FilippovEnd, StageEnd,
+    direction_of, exit_values, filippov_eval, gradient, known_exits, motion_eval, rate, reset,
+    Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -307,20 +307,9 @@ where
                 )?;
             }
         }
-        let e1 = match (self.motion, &point) {
-            // The exit values the last stage left, without a detour through a `Result`.
-            (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
-                filippov_exits(alpha_side, p)
-            }
-            (Motion::Intersection { .. }, Some(StageEnd::Intersection(e))) => *e,
-            _ => exits_at(
-                self.model,
-                self.motion,
-                t1,
-                &x1,
-                point.as_ref(),
-                &mut self.stats,
-            )?,
+        let e1 = match known_exits(self.motion, point.as_ref()) {
+            Some(e) => e,
+            None => exit_values(self.model, self.motion, t1, &x1, &mut self.stats)?,
         };
 
         // The earliest event in the step: (θ, watched function, direction of crossing).
