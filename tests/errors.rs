@@ -376,14 +376,20 @@ fn step_and_event_limits() {
 }
 
 #[test]
-fn an_endless_chain_of_jumps_at_one_instant_is_an_error() {
-    // The reset lifts the state by 1e-11 only (more than the integration resolves, less than
-    // the surface tolerance), the field pulls it straight back across the
-    // guard: infinitely many jumps at t = 1.
+fn jumps_that_rearm_their_guard_every_1e11_run_into_the_event_limit() {
+    // The reset lifts the state by 1e-11 (beyond the guard's zero band, 4 |x'| event_tol),
+    // the field pulls it straight back across the guard: a jump every 1e-11 s from t = 1, each
+    // its own instant, until the event limit, which names the time they got to.
     let m = probe(|_, _| -1.0, |_, x| x, |x| x.max(0.0) + 1e-11);
-    let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &Options::default()).unwrap_err();
+    let opts = Options {
+        max_events: 1000,
+        ..Options::default()
+    };
+    let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &opts).unwrap_err();
     match err {
-        Error::EventLimit { limit: 100, at } => assert!((at.t - 1.0).abs() < 1e-9, "{at}"),
+        Error::EventLimit { limit: 1000, at } => {
+            assert!((at.t - (1.0 + 1000.0 * 1e-11)).abs() < 1e-12, "{at}")
+        }
         e => panic!("{e:?}"),
     }
 }

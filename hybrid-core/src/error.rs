@@ -121,6 +121,23 @@ pub enum Error {
         /// Where.
         at: At,
     },
+    /// A jump's reset put the state past the guard it fired on (beyond its zero band, on the
+    /// side the crossing led to) and the new field heads back towards the guard, which the new
+    /// mode watches in the same direction: the state would recross the guard against that
+    /// direction, unseen, and the guard could not fire again (a ball reset below its floor
+    /// falls through it). Make the reset land on the guard (`h = 0`) or before it.
+    #[error(
+        "the reset on surface {surface} lands past its guard (h = {value:e}) and heads back to it, \
+         so the guard could not fire again; make the reset land on the guard or before it, at {at}"
+    )]
+    ResetPastGuard {
+        /// Index of the guard.
+        surface: usize,
+        /// The guard's value at the reset state.
+        value: f64,
+        /// Where (the state after the reset).
+        at: At,
+    },
     /// Writing CSV output failed.
     #[error("CSV output failed: {0}")]
     Csv(String),

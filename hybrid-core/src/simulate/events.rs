@@ -16,6 +16,104 @@ use crate::trajectory::{EventKind, Motion};
 /// A step with an event is retried ending this fraction of the step past the event.
 const RETRY_MARGIN: f64 = 1e-3;
 
+/// What the driver does with a step once its events have been looked at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Next {
+    /// The step was taken (up to its earliest event, which was applied).
+    Done,
+    /// Retry the step with this fraction of its size, which ends just past its earliest event.
+    Retry(f64),
+    /// Reject the step: a watched function is not resolved by it ([`Interior::Unresolved`]).
+    Shrink,
+}
+
+/// What [`Engine::interior`] found of a switching function inside a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Interior {
+    /// It stays on its side.
+    Clear,
+    /// At `(θ, h)` it is past zero.
+    Past(f64, f64),
+    /// The step is too long to tell.
+    Unresolved,
+}
+
+/// The quartic in `θ ∈ [0, 1]` with values `g₀`, `g₁` and derivatives `s₀`, `s₁` at the ends
+/// and the value `g_m` at `θ = ½`: `p(θ) + c θ²(1 − θ)²`, `p` the cubic Hermite interpolant
+/// of the ends, `c = 16 (g_m − p(½))`.
+struct Quartic {
+    ends: [f64; 4],
+    /// `g_m − p(½)`.
+    correction: f64,
+}
+
+impl Quartic {
+    fn new(ends: [f64; 4], gm: f64) -> Self {
+        let [g0, g1, s0, s1] = ends;
+        let p_half = 0.5 * (g0 + g1) + 0.125 * (s0 - s1);
+        Quartic {
+            ends,
+            correction: gm - p_half,
+        }
+    }
+
+    /// The coefficients `a₀..a₄` of `q(θ) = Σ aₖ θᵏ`.
+    fn coefficients(&self) -> [f64; 5] {
+        let [g0, g1, s0, s1] = self.ends;
+        let c = 16.0 * self.correction;
+        [
+            g0,
+            s0,
+            -3.0 * g0 - 2.0 * s0 + 3.0 * g1 - s1 + c,
+            2.0 * g0 + s0 - 2.0 * g1 + s1 - 2.0 * c,
+            c,
+        ]
+    }
+
+    fn at(&self, theta: f64) -> f64 {
+        let a = self.coefficients();
+        (((a[4] * theta + a[3]) * theta + a[2]) * theta + a[1]) * theta + a[0]
+    }
+
+    /// `(θ, q(θ))` at the least of the minima of `q` inside `(0, 1)`: the sign changes of `q'`
+    /// from negative to positive between the points `k/32`, narrowed by bisection.
+    fn least_minimum(&self) -> Option<(f64, f64)> {
+        let a = self.coefficients();
+        let slope = |t: f64| ((4.0 * a[4] * t + 3.0 * a[3]) * t + 2.0 * a[2]) * t + a[1];
+        let mut best: Option<(f64, f64)> = None;
+        let mut prev = (0.0, slope(0.0));
+        for k in 1..=32 {
+            let theta = f64::from(k) / 32.0;
+            let next = (theta, slope(theta));
+            if prev.1 < 0.0 && (next.1 > 0.0 || (next.1 == 0.0 && k < 32)) {
+                let (mut lo, mut hi) = (prev.0, next.0);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    if slope(mid) < 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let m = (hi, self.at(hi));
+                if best.is_none_or(|b| m.1 < b.1) {
+                    best = Some(m);
+                }
+            }
+            prev = next;
+        }
+        best
+    }
+}
+
+/// Whether a watched function whose value times the side it should have before a crossing is
+/// `g0` at the start of a step and `g1` at its end has crossed zero by the end: it is past
+/// zero (`g1 < 0`), or it reached zero from the side (`g1 = 0 < g0`). A function that stays at
+/// zero (`g0 = g1 = 0`: a state at rest on the surface, or a flow along it) has not crossed.
+pub(super) fn crossed(g0: f64, g1: f64) -> bool {
+    g1 < 0.0 || (g1 == 0.0 && g0 > 0.0)
+}
+
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
     Md: Model<N, S>,
@@ -48,9 +146,10 @@ where
         }
     }
 
-    /// Looks for the earliest sign change of `w` in the step `[t, t+h]`, given its values `g0`,
-    /// `g1` at the ends, the sign `side` it should have before a crossing, and whether the rates
-    /// at the ends suggest an excursion to the surface and back. Returns `θ` of the first point
+    /// Looks for the earliest sign change of `w` in the step `[t, t+h]` after `θ₀`, given its
+    /// values `g0` at `θ₀` and `g1` at the end, the sign `side` it should have before a
+    /// crossing, and a point `(θ, g)` inside the step where it is known to be past zero
+    /// (`g · side ≤ 0`; found by [`Self::interior`]), if any. Returns `θ` of the first point
     /// past the crossing.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn locate(
@@ -61,18 +160,22 @@ where
         g0: f64,
         g1: f64,
         side: f64,
-        excursion: bool,
+        inside: Option<(f64, f64)>,
     ) -> Result<Option<f64>, Error> {
         let t = self.t;
-        let crossed = g1 * side <= 0.0;
-        if !crossed && !excursion {
+        let inside = inside.filter(|&(theta, g)| theta > theta0 && g * side <= 0.0);
+        let past = crossed(g0 * side, g1 * side);
+        if !past && inside.is_none() {
             return Ok(None);
         }
-        let (mut a, mut ga, mut b, mut gb) = (theta0, g0, 1.0, g1);
-        if g0 * side <= 0.0 || !crossed {
-            // The step starts on the surface (on the wrong side by rounding) or its ends agree:
-            // find the first point on `side` — at the start, or by halving towards the start
-            // from the first sample — then the first sample past it.
+        let (mut a, mut ga, mut b, mut gb) = match inside {
+            Some((theta, g)) => (theta0, g0, theta, g),
+            None => (theta0, g0, 1.0, g1),
+        };
+        if g0 * side <= 0.0 {
+            // The step starts on the surface (on the wrong side by rounding): find the first
+            // point on `side` — at the start, or by halving towards the start from the first
+            // sample — then the first sample past it.
             let k = self.opt.double_crossing_samples;
             let first = theta0 + (1.0 - theta0) / k as f64;
             let mut start = (g0 * side > 0.0).then_some((theta0, g0));
@@ -87,7 +190,7 @@ where
             let Some((mut pa, mut pg)) = start else {
                 // The excursion to `side` is shorter than the event tolerance, but the end is
                 // past the surface: the crossing happens at the start.
-                return Ok(crossed.then_some(theta0));
+                return Ok(past.then_some(theta0));
             };
             let mut found = None;
             for j in 1..=k {
@@ -126,6 +229,58 @@ where
         Ok(Some(bracket.right))
     }
 
+    /// Whether switching function `i`, on its side at the start of the step of size `h`
+    /// (`ends = [g₀, g₁, s₀, s₁]`: its values times `side`, `g₀ > 0`, and its rates times
+    /// `side · h`, the derivatives in `θ`), is past zero somewhere inside it before the end.
+    ///
+    /// Along the dense output `g(θ)` is modelled by the quartic `q` that matches the values
+    /// and rates at both ends and the value `g(½)` at the midpoint: the cubic Hermite
+    /// interpolant `p` plus `16 (g(½) − p(½)) θ²(1 − θ)²`. For a surface affine in the state
+    /// and independent of `t`, `q` is `g` on Dormand–Prince's quartic dense output exactly.
+    /// `θ*` is the least interior minimum of `q` (or, without one, the quarter point next to
+    /// the lower end). `g` is taken to stay positive when `q(θ*)` exceeds twice the quartic
+    /// correction `|g(½) − p(½)|`; otherwise `g` is evaluated at `θ*`, `¼` and `¾`: past zero
+    /// at one of them, it is [`Interior::Past`] there (the earliest); positive but more than
+    /// half its value away from `q` at one, the quartic does not represent `g` over the step
+    /// and the step must be shortened ([`Interior::Unresolved`]).
+    fn interior(&mut self, i: usize, h: f64, side: f64, ends: [f64; 4]) -> Result<Interior, Error> {
+        let w = Watched::Surface(i);
+        let t = self.t;
+        let gm = side * self.watched_at(w, t, h, 0.5)?;
+        if gm <= 0.0 {
+            return Ok(Interior::Past(0.5, side * gm));
+        }
+        let q = Quartic::new(ends, gm);
+        let (theta, qmin) = match q.least_minimum() {
+            Some(m) => m,
+            // No minimum inside: the quarter next to the lower end.
+            None => {
+                let theta = if ends[0] < ends[1] { 0.25 } else { 0.75 };
+                (theta, q.at(theta))
+            }
+        };
+        if qmin > 2.0 * q.correction.abs() {
+            return Ok(Interior::Clear);
+        }
+        // Check the quartic where it dips and at the quarter points (away from the midpoint,
+        // where it matches by construction).
+        let mut unresolved = false;
+        let mut checks = [theta, 0.25, 0.75];
+        checks.sort_by(f64::total_cmp);
+        for theta in checks {
+            let g = side * self.watched_at(w, t, h, theta)?;
+            if g <= 0.0 {
+                return Ok(Interior::Past(theta, side * g));
+            }
+            unresolved |= (g - q.at(theta)).abs() > 0.5 * g;
+        }
+        Ok(if unresolved {
+            Interior::Unresolved
+        } else {
+            Interior::Clear
+        })
+    }
+
     /// Whether a crossing of `w` at `θ` comes before `best`: earlier by more than the event
     /// tolerance, or within it and of a lower index (surfaces by index, then exit functions).
     fn earlier(
@@ -149,35 +304,36 @@ where
     }
 
     /// Whether a watched function can have an event in the step that ends with switching
-    /// function values `h1`, rates `r1` and exit values `e1` (`watched`: each surface's watch in
-    /// the current motion): a watched surface past which the
-    /// end lies or whose rates say it was approached and left again, or an exit function that
-    /// is not positive at the end. Only then is the step searched ([`Self::earliest_event`]);
-    /// most steps have none of these.
+    /// function values `h1` and exit values `e1` (`watched`: each surface's watch in the
+    /// current motion; `dips`: points inside the step past a surface, [`Self::interior`]): a
+    /// watched surface past which the end lies or which was reached and left inside the step,
+    /// or an exit function that is not positive at the end. Only then is the step searched
+    /// ([`Self::earliest_event`]); most steps have none of these.
     fn may_have_event(
         &self,
         watched: &[Watch; S],
         h1: &[f64; S],
-        r1: &[f64; S],
+        dips: &[Option<(f64, f64)>; S],
         e1: &Exits,
     ) -> bool {
         let surfaces = (0..S).any(|i| {
             let side = f64::from(self.sides[i]);
             watched[i] != Watch::Ignore
-                && (h1[i] * side <= 0.0 || (self.rates[i] * side < 0.0 && r1[i] * side > 0.0))
+                && (crossed(self.hs[i] * side, h1[i] * side) || dips[i].is_some())
         });
         surfaces || (self.motion.is_sliding() && e1.iter().any(|&e| e <= 0.0))
     }
 
     /// The earliest event in the step of size `h` from the current point to the end values
-    /// `h1`, `r1`, `e1` (`watched` as for [`Self::may_have_event`]): `(θ, watched function,
-    /// direction of crossing)`.
+    /// `h1`, `e1` (`watched` as for [`Self::may_have_event`]; `dips[i]`, a point inside the step
+    /// past surface `i`, from [`Self::interior`]): `(θ, watched function, direction of
+    /// crossing)`.
     fn earliest_event(
         &mut self,
         h: f64,
         watched: &[Watch; S],
         h1: &[f64; S],
-        r1: &[f64; S],
+        dips: &[Option<(f64, f64)>; S],
         e1: &Exits,
     ) -> Result<Option<(f64, Watched, Direction)>, Error> {
         let mut earliest: Option<(f64, Watched, Direction)> = None;
@@ -197,7 +353,7 @@ where
             .chain((0..S).filter(|&i| Some(i) != first).map(Watched::Surface))
             .chain((0..2 * MAX_SURFACES).map(Watched::Exit));
         for w in candidates {
-            let (g0, g1, side, excursion, dir) = match w {
+            let (g0, g1, side, dip, dir) = match w {
                 Watched::Surface(i) => {
                     let watch = watched[i];
                     if watch == Watch::Ignore {
@@ -209,37 +365,38 @@ where
                     } else {
                         Direction::Rising
                     };
-                    let excursion = self.rates[i] * side < 0.0 && r1[i] * side > 0.0;
+                    let dip = dips[i];
                     if !watch.admits(dir) {
                         // Only the return crossing of an excursion can be an event: locate
                         // the unwatched crossing first, then the watched one after it.
-                        if !(excursion && self.opt.locate_events) {
+                        if !(dip.is_some() && self.opt.locate_events) {
                             continue;
                         }
-                        let Some(theta1) = self.locate(w, h, 0.0, self.hs[i], h1[i], side, true)?
+                        let Some(theta1) = self.locate(w, h, 0.0, self.hs[i], h1[i], side, dip)?
                         else {
                             continue;
                         };
                         let g = self.watched_at(w, self.t, h, theta1)?;
-                        if let Some(theta) = self.locate(w, h, theta1, g, h1[i], -side, false)? {
+                        if let Some(theta) = self.locate(w, h, theta1, g, h1[i], -side, None)? {
                             if self.earlier(theta, w, earliest, h) {
                                 earliest = Some((theta, w, dir.reverse()));
                             }
                         }
                         continue;
                     }
-                    (self.hs[i], h1[i], side, excursion, dir)
+                    (self.hs[i], h1[i], side, dip, dir)
                 }
                 Watched::Exit(k) => {
                     if !self.motion.is_sliding() || !e1[k].is_finite() {
                         continue;
                     }
-                    (self.exits[k], e1[k], 1.0, false, Direction::Falling)
+                    (self.exits[k], e1[k], 1.0, None, Direction::Falling)
                 }
             };
             let plain = g0 * side > 0.0 && g1 * side <= 0.0;
+            let past = crossed(g0 * side, g1 * side);
             let theta = match (self.opt.locate_events, plain, earliest) {
-                (false, ..) => (g1 * side <= 0.0).then_some(1.0),
+                (false, ..) => past.then_some(1.0),
                 (true, true, Some((best, _, _))) => {
                     // Only a crossing before the earliest one found so far matters: the sign
                     // at that point decides whether there is one.
@@ -261,9 +418,7 @@ where
                         Some(bracket.right)
                     }
                 }
-                (true, ..) if g1 * side <= 0.0 || excursion => {
-                    self.locate(w, h, 0.0, g0, g1, side, excursion)?
-                }
+                (true, ..) if past || dip.is_some() => self.locate(w, h, 0.0, g0, g1, side, dip)?,
                 (true, ..) => None,
             };
             if let Some(theta) = theta {
@@ -284,7 +439,7 @@ where
         h: f64,
         x1: State<N>,
         end: Option<(State<N>, Option<StageEnd<N>>)>,
-    ) -> Result<Option<f64>, Error> {
+    ) -> Result<Next, Error> {
         let (f1, point) = match end {
             Some(e) => e,
             None => motion_eval(self.model, self.motion, t1, &x1, &mut self.stats)?,
@@ -312,9 +467,30 @@ where
             None => exit_values(self.model, self.motion, t1, &x1, &mut self.stats)?,
         };
 
+        // Points inside the step past a surface, before its end.
+        let mut dips = [None; S];
+        if self.opt.locate_events {
+            for i in 0..S {
+                let side = f64::from(self.sides[i]);
+                let (g0, g1) = (side * self.hs[i], side * h1[i]);
+                if watched[i] == Watch::Ignore || g0 <= 0.0 {
+                    continue;
+                }
+                let (s0, s1) = (side * self.rates[i] * h, side * r1[i] * h);
+                match self.interior(i, h, side, [g0, g1, s0, s1])? {
+                    Interior::Clear => {}
+                    Interior::Past(theta, g) => dips[i] = Some((theta, g)),
+                    Interior::Unresolved => {
+                        if self.stepper.adaptive() && h > 1e3 * self.time_tol(self.t) {
+                            return Ok(Next::Shrink);
+                        }
+                    }
+                }
+            }
+        }
         // The earliest event in the step: (θ, watched function, direction of crossing).
-        let earliest = if self.may_have_event(&watched, &h1, &r1, &e1) {
-            self.earliest_event(h, &watched, &h1, &r1, &e1)?
+        let earliest = if self.may_have_event(&watched, &h1, &dips, &e1) {
+            self.earliest_event(h, &watched, &h1, &dips, &e1)?
         } else {
             None
         };
@@ -328,7 +504,7 @@ where
                 && theta < 1.0 - 2.0 * RETRY_MARGIN
                 && theta * h > 100.0 * self.time_tol(self.t)
             {
-                return Ok(Some(theta + RETRY_MARGIN));
+                return Ok(Next::Retry(theta + RETRY_MARGIN));
             }
         }
         match earliest {
@@ -392,7 +568,7 @@ where
                 self.record_step();
             }
         }
-        Ok(None)
+        Ok(Next::Done)
     }
 
     /// Projects a sliding state back onto its surface and says whether the state moved: for

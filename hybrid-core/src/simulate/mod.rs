@@ -15,6 +15,7 @@ mod events;
 mod seed;
 mod transitions;
 
+use self::events::Next;
 use crate::error::Error;
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
@@ -520,13 +521,23 @@ where
             } else {
                 t + h_try
             };
-            if let Some(fraction) = self.advance(t1, h_try, x1, end)? {
-                // Retry shortened to just past the event; the proposal for the step after it
-                // is the one this (full) step earned.
-                self.retrying = true;
-                resume_h = Some(h);
-                h = h_try * fraction;
-                continue;
+            match self.advance(t1, h_try, x1, end)? {
+                Next::Done => {}
+                Next::Retry(fraction) => {
+                    // Retry shortened to just past the event; the proposal for the step after
+                    // it is the one this (full) step earned.
+                    self.retrying = true;
+                    resume_h = Some(h);
+                    h = h_try * fraction;
+                    continue;
+                }
+                Next::Shrink => {
+                    // A watched function is not resolved by the step: halve it.
+                    self.stats.steps_rejected += 1;
+                    h = 0.5 * h_try;
+                    controller.reject(f64::INFINITY);
+                    continue;
+                }
             }
             self.retrying = false;
             if let Some(resume) = resume_h.take() {

@@ -8,10 +8,20 @@ use crate::intersection::{corner_point, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
 use crate::sliding::{
-    exit_values, filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate,
+    at, exit_values, filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{Event, EventKind, Motion, Termination};
+
+/// Whether a state `x` where a switching function has the value `h` and the rate `r` is on its
+/// surface (in its zero band), for deciding whether a crossing happens at once: `h` reaches
+/// zero within four event tolerances `τ` at that rate, or is rounding of the state's size,
+/// `|h| ≤ 4 |r| τ + 64 ε (1 + ‖x‖∞)`. A state near the surface whose field approaches it
+/// slowly (`x' = −x` from `x = 10⁻¹²`) is not on it: it reaches it later, if ever, and the
+/// integration finds that crossing.
+pub(super) fn on_surface<const N: usize>(h: f64, r: f64, tau: f64, x: &State<N>) -> bool {
+    h.abs() <= 4.0 * r.abs() * tau + 64.0 * f64::EPSILON * (1.0 + x.amax())
+}
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
@@ -377,17 +387,65 @@ where
                 return self.log(i, EventKind::SlidingStart, before);
             }
         }
-        if !self.is_fixed_point(&state) {
-            // The reset moved the state: which side of the guard it is on now is for `settle`
-            // to decide with the new field.
-            self.sides[i] = 0;
-        } else {
-            self.sides[i] = d.sign() as i8;
-        }
+        self.sides[i] = self.side_after_reset(i, d, (m, mode), &state)?;
         self.x = state;
         self.motion = Motion::Mode(mode);
         self.log(i, EventKind::Jump, before)?;
         self.check_zeno(i, mode)
+    }
+
+    /// The side of guard `i` after a jump from mode `m` that crossed it in direction `d` and
+    /// reset the state to `state` in `mode`.
+    ///
+    /// A crossing that fired is consumed: a reset that leaves the guard's value in its zero
+    /// band ([`on_surface`]) and its rate `dh/dt` as it was (the new mode's field at the reset
+    /// state moves `h` as the old one did at the crossing, within `10⁻⁶` of the rate) counts as
+    /// past the guard (`d`'s side), so the guard fires again only after the state has returned
+    /// to the side it came from: a counter `n ← n + 1` on `x = 0` counts each crossing once. A
+    /// reset in the zero band that changes the rate (an impact reversing or cancelling the
+    /// approach, or a mode with another field) leaves the side to [`Self::settle`], which
+    /// decides with the new field. A reset that moves the state back before the guard is on
+    /// that side (a sawtooth).
+    ///
+    /// A reset that lands past its guard, beyond the zero band, where the new field heads back
+    /// towards it while the new mode watches it in the same direction, is an
+    /// [`Error::ResetPastGuard`]: the state would recross the guard against its direction and
+    /// the jump meant to land on it (a ball reset below its floor falls through it). Without
+    /// located events (the naive simulation) such a state is the rule, and its side is left to
+    /// [`Self::settle`].
+    fn side_after_reset(
+        &mut self,
+        i: usize,
+        d: Direction,
+        (m, mode): (Md::Mode, Md::Mode),
+        state: &State<N>,
+    ) -> Result<i8, Error> {
+        let past = d.sign() as i8;
+        let (t, x) = (self.t, self.x);
+        let hr = self.surface(i, t, state)?;
+        let f = mode_field(self.model, mode, t, state, &mut self.stats)?;
+        let r = rate(self.model, mode, i, t, state, &f, &mut self.stats)?;
+        if on_surface(hr, r, self.time_tol(t), state) {
+            let f0 = mode_field(self.model, m, t, &x, &mut self.stats)?;
+            let r0 = rate(self.model, m, i, t, &x, &f0, &mut self.stats)?;
+            let unchanged = (r - r0).abs() <= 1e-6 * r0.abs().max(r.abs());
+            return Ok(if unchanged { past } else { 0 });
+        }
+        if hr * d.sign() < 0.0 {
+            return Ok(-past);
+        }
+        if !self.opt.locate_events {
+            // The naive simulation applies crossings at the end of the step, past the guard.
+            return Ok(0);
+        }
+        if r * d.sign() < 0.0 && self.model.watch(mode, i).admits(d) {
+            return Err(Error::ResetPastGuard {
+                surface: i,
+                value: hr,
+                at: at(t, &Motion::Mode(mode), state),
+            });
+        }
+        Ok(past)
     }
 
     /// Whether flowing with `mode` and resetting, over and over, holds the state on guard `i`:
@@ -508,7 +566,8 @@ where
     /// Examines every surface the state sits on (after an event and at the start) and decides,
     /// with the current field, which side it is on or which event happens at once.
     ///
-    /// A surface counts as "on" when `|h| ≤ surface_tol + 4 |dh/dt| event_tol max(1,|t|)`.
+    /// A surface counts as "on" when the field would reach it within the event tolerance
+    /// ([`on_surface`]).
     /// If the field is tangent to it, the side is the one before a watched crossing; if the
     /// field crosses it in a watched direction, that crossing happens now; otherwise the side
     /// is the one the field moves to.
@@ -536,7 +595,7 @@ where
                 }
             };
             let r = rate(self.model, m, i, self.t, &self.x, &f, &mut self.stats)?;
-            let on = hv.abs() <= self.opt.surface_tol + 4.0 * r.abs() * self.time_tol(self.t);
+            let on = on_surface(hv, r, self.time_tol(self.t), &self.x);
             let watch = self.watch(i);
             if !on || watch == Watch::Ignore || self.motion.is_sliding() {
                 if hv != 0.0 {

@@ -1,0 +1,419 @@
+//! Event semantics on ordinary models outside the seed: a jump that keeps its mode fires once
+//! per crossing, a state at rest on a surface (or moving along it) completes, and nothing
+//! crosses inside a step unseen. Each case against a closed form or a physical fact.
+
+#[path = "../examples/models/mod.rs"]
+mod models;
+
+use hybrid::{simulate, Error, EventKind, Options};
+use std::f64::consts::PI;
+
+hybrid::model! {
+    /// `x'' = −x` with a counter of the zero crossings of `x`: a jump that keeps its mode and
+    /// moves the state but not the guard.
+    pub model Counter {
+        state x, v, n;
+        surface zero = x;
+        mode Run {
+            d(x) = v;
+            d(v) = -x;
+            d(n) = 0.0;
+            on zero either => Run { n = n + 1.0; }
+        }
+    }
+}
+
+hybrid::model! {
+    /// `x'' = −x` with a Poincaré section at `x = 0` on upward crossings.
+    pub model Section {
+        state x, v, n;
+        surface zero = x;
+        mode Run {
+            d(x) = v;
+            d(v) = -x;
+            d(n) = 0.0;
+            on zero rising => Run { n = n + 1.0; }
+        }
+    }
+}
+
+hybrid::model! {
+    /// `x' = u` with the input held between samples at `t = k Ts` (a clock surface
+    /// `sin(π t / Ts)`), where it is set to `u = −g x`: `x_{k+1} = (1 − g Ts) x_k`.
+    pub model Sampled {
+        param ts: f64 = 0.1;
+        param gain: f64 = 2.0;
+        state x, u;
+        surface clock = (std::f64::consts::PI * t / ts).sin();
+        mode Hold {
+            d(x) = u;
+            d(u) = 0.0;
+            on clock either => Hold { u = -gain * x; }
+        }
+    }
+}
+
+fn counts(traj_n: f64, expected: usize) {
+    assert_eq!(traj_n, expected as f64, "counter {traj_n} vs {expected}");
+}
+
+#[test]
+fn a_counter_counts_each_zero_crossing_once() {
+    // x = cos t: zeros at π/2 + kπ; five periods hold ten of them.
+    let traj = simulate(
+        &Counter,
+        CounterMode::Run,
+        0.0,
+        Counter::state(1.0, 0.0, 0.0),
+        10.0 * PI,
+        &Options::default(),
+    )
+    .unwrap();
+    counts(traj.last.x[Counter::N], 10);
+    assert_eq!(traj.events.len(), 10, "{:?}", traj.events);
+    for (k, e) in traj.events.iter().enumerate() {
+        assert_eq!(e.kind, EventKind::Jump);
+        let exact = PI / 2.0 + PI * k as f64;
+        // Default tolerances (rtol 1e-8): the global error of the phase grows with t.
+        assert!(
+            (e.t - exact).abs() < 1e-8 * exact,
+            "crossing {k} at {} vs {exact}",
+            e.t
+        );
+    }
+}
+
+#[test]
+fn a_poincare_section_counts_each_upward_crossing_once() {
+    // Upward zeros of cos t at 3π/2 + 2kπ: five in five periods.
+    let traj = simulate(
+        &Section,
+        SectionMode::Run,
+        0.0,
+        Section::state(1.0, 0.0, 0.0),
+        10.0 * PI,
+        &Options::default(),
+    )
+    .unwrap();
+    counts(traj.last.x[Section::N], 5);
+    assert_eq!(traj.events.len(), 5);
+    for (k, e) in traj.events.iter().enumerate() {
+        let exact = 1.5 * PI + 2.0 * PI * k as f64;
+        assert!(
+            (e.t - exact).abs() < 1e-8 * exact,
+            "section {k} at {} vs {exact}",
+            e.t
+        );
+    }
+}
+
+#[test]
+fn a_sampled_controller_jumps_once_per_sample() {
+    let m = Sampled::default();
+    let (x0, samples) = (1.0, 10);
+    let t_end = (samples as f64 + 0.5) * m.ts;
+    let traj = simulate(
+        &m,
+        SampledMode::Hold,
+        0.0,
+        Sampled::state(x0, 0.0),
+        t_end,
+        &Options::default(),
+    )
+    .unwrap();
+    // The clock is zero at the start and rising: the first sample is taken at t = 0.
+    let times: Vec<f64> = traj.events.iter().map(|e| e.t).collect();
+    assert_eq!(times.len(), samples + 1, "{times:?}");
+    for (k, t) in times.iter().enumerate() {
+        assert!((t - k as f64 * m.ts).abs() < 1e-12, "sample {k} at {t}");
+    }
+    // x_k = (1 − g Ts)^k x₀ at the samples, and x(t_end) = x_K + (t_end − K Ts) u_K.
+    let q = 1.0 - m.gain * m.ts;
+    let x_last = q.powi(samples as i32) * x0;
+    let exact = x_last - m.gain * x_last * 0.5 * m.ts;
+    assert!(
+        (traj.last.x[Sampled::X] - exact).abs() < 1e-12,
+        "{} vs {exact}",
+        traj.last.x[0]
+    );
+}
+
+hybrid::model! {
+    /// `x' = −x` on both sides of `h = x`: an equilibrium on the surface.
+    pub model Decay {
+        state x;
+        surface s = x;
+        mode Neg where s < 0 { d(x) = -x; }
+        mode Pos where s > 0 { d(x) = -x; }
+    }
+}
+
+hybrid::model! {
+    /// An oscillator with a region surface at `x = 0`, the same field on both sides.
+    pub model Oscillator {
+        state x, v;
+        surface s = x;
+        mode Left where s < 0 { d(x) = v; d(v) = -x; }
+        mode Right where s > 0 { d(x) = v; d(v) = -x; }
+    }
+}
+
+hybrid::model! {
+    /// The oscillator with a counting guard at `x = 0`.
+    pub model GuardedOscillator {
+        state x, v, n;
+        surface s = x;
+        mode Run {
+            d(x) = v;
+            d(v) = -x;
+            d(n) = 0.0;
+            on s either => Run { n = n + 1.0; }
+        }
+    }
+}
+
+hybrid::model! {
+    /// A flow `(1, 0)` along the surface `h = y` on both sides.
+    pub model Along {
+        state x, y;
+        surface s = y;
+        mode Below where s < 0 { d(x) = 1.0; d(y) = 0.0; }
+        mode Above where s > 0 { d(x) = 1.0; d(y) = 0.0; }
+    }
+}
+
+hybrid::model! {
+    /// A guard whose function stays 0 along the flow `(1, 0)`.
+    pub model FlatGuard {
+        state x, y, n;
+        surface s = y;
+        mode Run {
+            d(x) = 1.0;
+            d(y) = 0.0;
+            d(n) = 0.0;
+            on s either => Run { n = n + 1.0; }
+        }
+    }
+}
+
+hybrid::model! {
+    /// `+1` below the surface `x = 0`, `0` above: Filippov's solution from 0 stays at 0.
+    pub model HalfZero {
+        state x;
+        surface s = x;
+        mode Below where s < 0 { d(x) = 1.0; }
+        mode Above where s > 0 { d(x) = 0.0; }
+    }
+}
+
+/// A run that must complete quickly: few steps, few events.
+fn quick<M: Copy + core::fmt::Debug + PartialEq, const N: usize>(traj: &hybrid::Trajectory<M, N>) {
+    assert_eq!(traj.termination, hybrid::Termination::Completed);
+    assert!(traj.events.len() <= 4, "{:?}", traj.events);
+    assert!(traj.stats.steps_accepted < 1000, "{:?}", traj.stats);
+}
+
+#[test]
+fn an_equilibrium_on_a_surface_stays_there() {
+    for x0 in [0.0, 1e-12, -1e-12] {
+        for mode in [DecayMode::Neg, DecayMode::Pos] {
+            let traj = simulate(
+                &Decay,
+                mode,
+                0.0,
+                Decay::state(x0),
+                10.0,
+                &Options::default(),
+            )
+            .unwrap_or_else(|e| panic!("x0 = {x0}, {mode:?}: {e}"));
+            quick(&traj);
+            // x = x₀ e^{−t}, to the absolute tolerance (1e-10), which is above x₀ here.
+            let exact = x0 * (-10.0f64).exp();
+            assert!(
+                (traj.last.x[0] - exact).abs() <= 1e-10,
+                "{x0}: {}",
+                traj.last.x[0]
+            );
+            assert_eq!(traj.last.x[0] == 0.0, x0 == 0.0);
+        }
+    }
+}
+
+#[test]
+fn an_oscillator_at_rest_on_its_surfaces_stays_at_rest() {
+    let traj = simulate(
+        &Oscillator,
+        OscillatorMode::Right,
+        0.0,
+        Oscillator::state(0.0, 0.0),
+        10.0,
+        &Options::default(),
+    )
+    .unwrap();
+    quick(&traj);
+    assert_eq!(traj.last.x, Oscillator::state(0.0, 0.0));
+    let traj = simulate(
+        &GuardedOscillator,
+        GuardedOscillatorMode::Run,
+        0.0,
+        GuardedOscillator::state(0.0, 0.0, 0.0),
+        10.0,
+        &Options::default(),
+    )
+    .unwrap();
+    quick(&traj);
+    assert_eq!(traj.last.x, GuardedOscillator::state(0.0, 0.0, 0.0));
+    assert!(traj.events.is_empty(), "{:?}", traj.events);
+}
+
+#[test]
+fn an_empty_evaporator_without_inflow_stays_empty() {
+    use models::evaporator::{Evaporator, EvaporatorMode};
+    let m = Evaporator {
+        lth: 0.0,
+        fin: 0.0,
+        ..Evaporator::default()
+    };
+    for mode in [EvaporatorMode::Closed, EvaporatorMode::Open] {
+        let traj = simulate(
+            &m,
+            mode,
+            0.0,
+            Evaporator::state(0.0, 0.0),
+            60.0,
+            &Options::default(),
+        )
+        .unwrap();
+        quick(&traj);
+        assert_eq!(traj.last.x, Evaporator::state(0.0, 0.0));
+    }
+}
+
+#[test]
+fn a_flow_along_a_surface_moves_along_it() {
+    let traj = simulate(
+        &Along,
+        AlongMode::Above,
+        0.0,
+        Along::state(0.0, 0.0),
+        10.0,
+        &Options::default(),
+    )
+    .unwrap();
+    quick(&traj);
+    assert!((traj.last.x[0] - 10.0).abs() < 1e-12);
+    assert_eq!(traj.last.x[1], 0.0);
+    let traj = simulate(
+        &FlatGuard,
+        FlatGuardMode::Run,
+        0.0,
+        FlatGuard::state(0.0, 0.0, 0.0),
+        10.0,
+        &Options::default(),
+    )
+    .unwrap();
+    quick(&traj);
+    assert!(traj.events.is_empty(), "{:?}", traj.events);
+    assert_eq!(traj.last.x[FlatGuard::N], 0.0);
+    assert!((traj.last.x[0] - 10.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_field_that_vanishes_on_the_surface_holds_the_state_there() {
+    for mode in [HalfZeroMode::Below, HalfZeroMode::Above] {
+        let traj = simulate(
+            &HalfZero,
+            mode,
+            0.0,
+            HalfZero::state(0.0),
+            10.0,
+            &Options::default(),
+        )
+        .unwrap();
+        quick(&traj);
+        assert_eq!(traj.last.x[0], 0.0);
+    }
+    // From below it reaches the surface at t = 1 and stays.
+    let traj = simulate(
+        &HalfZero,
+        HalfZeroMode::Below,
+        0.0,
+        HalfZero::state(-1.0),
+        10.0,
+        &Options::default(),
+    )
+    .unwrap();
+    quick(&traj);
+    assert!(traj.last.x[0].abs() < 1e-9, "{}", traj.last.x[0]);
+}
+
+hybrid::model! {
+    /// A straight-line flow through a narrow bump `h = w − (x − 5)² > 0`, where it also rises.
+    pub model Bump {
+        param w: f64 = 0.01;
+        state x, y;
+        surface bump = w - (x - 5.0) * (x - 5.0);
+        mode Out where bump < 0 { d(x) = 1.0; d(y) = 0.0; }
+        mode In where bump > 0 { d(x) = 1.0; d(y) = 1.0; }
+    }
+}
+
+#[test]
+fn a_narrow_bump_inside_one_step_is_not_missed() {
+    for w in [1e-6, 1e-4, 1e-3, 1e-2, 0.1, 1.0] {
+        let m = Bump { w };
+        let traj = simulate(
+            &m,
+            BumpMode::Out,
+            0.0,
+            Bump::state(0.0, 0.0),
+            10.0,
+            &Options::default(),
+        )
+        .unwrap();
+        // y rises while |x − 5| < √w: y(10) = 2√w.
+        let exact = 2.0 * w.sqrt();
+        assert_eq!(traj.events.len(), 2, "w = {w}: {:?}", traj.events);
+        assert!(
+            (traj.last.x[1] - exact).abs() < 1e-9 * exact.max(1.0),
+            "w = {w}: {} vs {exact}",
+            traj.last.x[1]
+        );
+    }
+}
+
+hybrid::model! {
+    /// A ball whose bounce puts it 1 mm below the floor it bounced on.
+    pub model SunkenBall {
+        param g: f64 = 9.81;
+        param e: f64 = 0.8;
+        state height, velocity;
+        surface floor = height;
+        mode Flight {
+            d(height) = velocity;
+            d(velocity) = -g;
+            on floor falling => Flight { height = -1e-3; velocity = -e * velocity; }
+        }
+    }
+}
+
+#[test]
+fn a_reset_behind_its_own_guard_is_an_error() {
+    let m = SunkenBall::default();
+    let err = simulate(
+        &m,
+        SunkenBallMode::Flight,
+        0.0,
+        SunkenBall::state(1.0, 0.0),
+        10.0,
+        &Options::default(),
+    )
+    .unwrap_err();
+    match err {
+        Error::ResetPastGuard { surface, value, .. } => {
+            assert_eq!(surface, SunkenBall::FLOOR);
+            assert_eq!(value, -1e-3);
+        }
+        e => panic!("{e}"),
+    }
+}
