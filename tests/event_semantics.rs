@@ -5,7 +5,7 @@
 #[path = "../examples/models/mod.rs"]
 mod models;
 
-use hybrid::{simulate, Error, EventKind, Options};
+use hybrid::{simulate, Error, EventKind, Motion, Options};
 use std::f64::consts::PI;
 
 hybrid::model! {
@@ -415,5 +415,80 @@ fn a_reset_behind_its_own_guard_is_an_error() {
             assert_eq!(value, -1e-3);
         }
         e => panic!("{e}"),
+    }
+}
+
+hybrid::model! {
+    /// A buck converter driven by a PWM comparator: the switch is on while the carrier
+    /// `sin(2π f t)` is below the duty level, `carrier = duty − sin(2π f t) > 0`. With the switch
+    /// off the diode carries the inductor current down to zero and blocks (discontinuous
+    /// conduction): Filippov sliding on `i = 0` between `Off` and `Block`, whose field pushes
+    /// back up, so that `i' = 0` there.
+    pub model Buck {
+        param vin: f64 = 12.0;
+        param l: f64 = 0.02;
+        param c: f64 = 4.0;
+        param r: f64 = 4.0;
+        param f: f64 = 1.0;
+        param duty: f64 = 0.2;
+        state i, v;
+        surface carrier = duty - (2.0 * std::f64::consts::PI * f * t).sin();
+        surface current = i;
+        mode On where carrier > 0, current > 0 { d(i) = (vin - v) / l; d(v) = (i - v / r) / c; }
+        mode OnBack where carrier > 0, current < 0 { d(i) = (vin - v) / l; d(v) = (i - v / r) / c; }
+        mode Off where carrier < 0, current > 0 { d(i) = -v / l; d(v) = (i - v / r) / c; }
+        mode Block where carrier < 0, current < 0 { d(i) = v / l; d(v) = (i - v / r) / c; }
+    }
+}
+
+#[test]
+fn a_pwm_comparator_switches_at_every_carrier_crossing_while_the_converter_slides() {
+    let m = Buck::default();
+    let periods = 200;
+    let traj = simulate(
+        &m,
+        BuckMode::On,
+        0.0,
+        Buck::state(0.0, 0.0),
+        f64::from(periods) / m.f,
+        &Options::default(),
+    )
+    .unwrap();
+    // sin(2π f t) = duty at t = (a + k)/f (rising: the switch opens) and (½ − a + k)/f
+    // (falling: it closes), a = asin(duty)/2π.
+    let a = m.duty.asin() / (2.0 * PI);
+    let carrier: Vec<_> = traj
+        .events
+        .iter()
+        .filter(|e| e.surface == Buck::CARRIER)
+        .collect();
+    assert_eq!(carrier.len(), 2 * periods as usize);
+    for (k, e) in carrier.iter().enumerate() {
+        let period = (k / 2) as f64;
+        let exact = (period + if k % 2 == 0 { a } else { 0.5 - a }) / m.f;
+        assert!(
+            (e.t - exact).abs() < 1e-9,
+            "carrier crossing {k} at {} vs {exact}",
+            e.t
+        );
+    }
+    // Discontinuous conduction: every period slides on i = 0 once.
+    assert_eq!(
+        traj.events_of(EventKind::SlidingStart).count(),
+        periods as usize
+    );
+    // Every step lies on the sides of both surfaces that its motion claims.
+    use hybrid::Model;
+    for s in &traj.steps {
+        let h = |k| m.surface(k, s.t, &s.x);
+        let (carrier, current) = (h(Buck::CARRIER), h(Buck::CURRENT));
+        let ok = match s.motion {
+            Motion::Mode(BuckMode::On) => carrier > -1e-9 && current > -1e-9,
+            Motion::Mode(BuckMode::OnBack) => carrier > -1e-9 && current < 1e-9,
+            Motion::Mode(BuckMode::Off) => carrier < 1e-9 && current > -1e-9,
+            Motion::Mode(BuckMode::Block) => carrier < 1e-9 && current < 1e-9,
+            _ => current.abs() < 1e-9 && carrier < 1e-9,
+        };
+        assert!(ok, "{s:?}: carrier {carrier:e}, current {current:e}");
     }
 }

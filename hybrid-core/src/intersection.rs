@@ -238,11 +238,6 @@ impl<const N: usize> Corner<N> {
         (v, e)
     }
 
-    /// The sliding velocity of [`Corner::solve`].
-    pub fn velocity(&self) -> State<N> {
-        self.solve().0
-    }
-
     /// The Newton correction `δx` that puts the state back on all surfaces to first order,
     /// moving within Filippov's set: `δx = [∂v/∂λ₀ … ∂v/∂λ_{k−1}] μ`, `M μ = −h`,
     /// `M = ∂g/∂λ` (`∇hⱼ · ∂v/∂λᵢ`), for surface values `h`. `None` when `M` is singular.
@@ -353,7 +348,7 @@ mod tests {
             (l[0] - 0.75).abs() < 1e-15 && (l[1] - 0.35).abs() < 1e-15,
             "{l:?}"
         );
-        assert!(two.velocity().amax() < 1e-15);
+        assert!(two.solve().0.amax() < 1e-15);
         // The correction returns a displaced state to both surfaces at once (linear fields).
         let dx = two.correction(&[0.01, -0.02, 0.0]).unwrap();
         assert!(
@@ -366,7 +361,7 @@ mod tests {
         for (lj, dj) in l.iter().zip([0.5, -0.3, 0.2]) {
             assert!((lj - (1.0 + dj) / 2.0).abs() < 1e-14, "{l:?}");
         }
-        assert!(three.velocity().amax() < 1e-14);
+        assert!(three.solve().0.amax() < 1e-14);
         let dx = three.correction(&[0.01, -0.02, 0.03]).unwrap();
         assert!((dx - vector![-0.01, 0.02, -0.03]).amax() < 1e-15, "{dx}");
         assert_eq!(three.solve().1[5], 1.0 - l[2]);
@@ -398,7 +393,7 @@ mod tests {
             n: [rates(&f, &h0), rates(&f, &h1), [0.0; CORNERS]],
         };
         assert!(two.inside());
-        let v = two.velocity();
+        let v = two.solve().0;
         assert!(h0(&v).abs() < 1e-15 && h1(&v).abs() < 1e-15);
 
         // Three relays coupled through the other relays' signs.
@@ -422,7 +417,7 @@ mod tests {
             ],
         };
         assert!(three.inside(), "{:?}", three.weights());
-        assert!(three.velocity().amax() < 1e-12, "{}", three.velocity());
+        assert!(three.solve().0.amax() < 1e-12, "{}", three.solve().0);
     }
 
     #[test]

@@ -72,6 +72,9 @@ where
                 {
                     return Ok(());
                 }
+                Motion::Mode(_) if next != m && self.enter_intersection(i, d)? => {
+                    return Ok(());
+                }
                 Motion::Intersection {
                     surfaces, count, ..
                 } => {
@@ -123,11 +126,12 @@ where
         }
     }
 
-    /// Sliding on a set of region surfaces (one, or the intersection of several), the state
-    /// reaches region surface `j` in direction `d`. It is trapped on the intersection with `j`
-    /// when the modes beyond `j` slide on the same set too and their sliding motion returns to
-    /// `j`; it then slides on the intersection with the multilinear field, provided its
-    /// weights `λ` lie in the unit cube (within `1e-9`). Returns whether it does.
+    /// Sliding on a set of region surfaces (one, or the intersection of several), or in a mode
+    /// at a corner where it is on another region surface too ([`Self::corner_surface`]), the
+    /// state reaches region surface `j` in direction `d`. It is trapped on the intersection with
+    /// `j` when the modes around it have a multilinear combination tangent to all the surfaces
+    /// whose weights `λ` lie in the unit cube (within `1e-9`); it then slides on the
+    /// intersection. Returns whether it does.
     fn enter_intersection(&mut self, j: usize, d: Direction) -> Result<bool, Error> {
         // The current set: its surfaces and the modes at its corners (bit i of the corner
         // index set on the positive side of surfaces[i]), and the corner of the base mode.
@@ -156,6 +160,18 @@ where
                 near = modes;
                 (usize::from(count), usize::from(entered))
             }
+            Motion::Mode(m) => {
+                // At a corner: on another region surface (within `surface_tol`) at the crossing
+                // of `j`, with the mode across it.
+                let Some((s, across)) = self.corner_surface(m, j)? else {
+                    return Ok(false);
+                };
+                surfaces[0] = s;
+                let a = usize::from(self.sides[s] > 0);
+                near[a] = m;
+                near[1 - a] = across;
+                (1, a)
+            }
             _ => return Ok(false),
         };
         if k >= MAX_SURFACES || surfaces[..k].contains(&j) {
@@ -174,38 +190,6 @@ where
                 Transition::Switch(next) if next != m => next,
                 _ => return Ok(false),
             };
-        }
-        // Beyond `j` the same set must slide, and that sliding must come back to `j`.
-        let back = if k == 1 {
-            let p = filippov_point_checked(
-                self.model,
-                surfaces[0],
-                far[0],
-                far[1],
-                t,
-                &x,
-                &mut self.stats,
-            )?;
-            if !(p.na > 0.0 && p.nb < 0.0) {
-                return Ok(false);
-            }
-            p.velocity()
-        } else {
-            let p = corner_point(
-                self.model,
-                &surfaces[..k],
-                &far[..1 << k],
-                t,
-                &x,
-                &mut self.stats,
-            )?;
-            if !p.inside() {
-                return Ok(false);
-            }
-            p.velocity()
-        };
-        if rate(self.model, far[0], j, t, &x, &back, &mut self.stats)? * d.sign() >= 0.0 {
-            return Ok(false);
         }
         // The set with `j`, in index order; `j` takes bit `pos` of the corner index.
         let pos = surfaces[..k].iter().filter(|&&s| s < j).count();
@@ -245,6 +229,40 @@ where
         let _ = self.project(None)?;
         self.log(j, EventKind::SlidingStart, before)?;
         Ok(true)
+    }
+
+    /// The region surface other than `j` that the state, in mode `m`, is on (`|h| ≤
+    /// surface_tol`), with the mode across it, if any: a corner that a crossing of `j` reaches.
+    fn corner_surface(
+        &mut self,
+        m: Md::Mode,
+        j: usize,
+    ) -> Result<Option<(usize, Md::Mode)>, Error> {
+        if self.opt.sliding != SlidingMethod::Filippov {
+            return Ok(None);
+        }
+        for s in (0..S).filter(|&s| s != j) {
+            if self.model.watch(m, s) != Watch::Either
+                || self.surface_here(s)?.abs() > self.opt.surface_tol
+            {
+                continue;
+            }
+            let d = if self.sides[s] > 0 {
+                Direction::Falling
+            } else {
+                Direction::Rising
+            };
+            let f = mode_field(self.model, m, self.t, &self.x, &mut self.stats)?;
+            let tau = f64::EPSILON.sqrt() * (1.0 + self.x.amax()) / (1.0 + f.amax());
+            if let Transition::Switch(across) =
+                self.model.transition(m, s, d, self.t, &(self.x - f * tau))
+            {
+                if across != m {
+                    return Ok(Some((s, across)));
+                }
+            }
+        }
+        Ok(None)
     }
 
     /// Whether a jump on another surface `i` to `state` (same mode) leaves a Filippov sliding
