@@ -82,11 +82,15 @@ pub struct Options {
     pub root_finder: RootFinder,
     /// Event times are located to within `event_tol · max(1, |t|)`.
     pub event_tol: f64,
-    /// After an event the state is "on" a surface where
-    /// `|h| ≤ surface_tol + 4 |dh/dt| event_tol max(1, |t|)`.
+    /// A jump keeps a sliding motion when its reset leaves the state within `surface_tol` of
+    /// the sliding surface, and a region crossing within `surface_tol` of another region
+    /// surface tries sliding on their intersection. (Whether a state is on a surface for a
+    /// crossing at once is decided by the field: `|h| ≤ 4 |dh/dt| event_tol max(1, |t|)`
+    /// plus rounding.)
     pub surface_tol: f64,
-    /// Number of equally spaced samples of the dense output searched for a double crossing
-    /// when the rates at the ends of a step say that a surface was approached and left again.
+    /// Number of equally spaced samples of the dense output searched for the first point on a
+    /// surface's side when a step starts on the surface (on its wrong side by rounding) and
+    /// ends past it.
     pub double_crossing_samples: usize,
     /// Events on one surface whose spacing falls below `zeno_interval · max(1, |t|)` while
     /// shrinking geometrically are taken as a Zeno accumulation.

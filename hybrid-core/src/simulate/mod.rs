@@ -2,14 +2,15 @@
 //!
 //! One loop serves every method. After each accepted step the driver evaluates every
 //! switching function at the end of the step and compares its sign with the side the state was
-//! on; a watched surface whose sign changed, or whose rates at the two ends say it was
-//! approached and left again (a double crossing, searched on the dense output), is located on
-//! the dense output by the root finder (for an adaptive method after retrying the step
-//! shortened to end just past the event, where the interpolant is as accurate as the step).
-//! The earliest event is taken (ties go to the lowest surface index), the step is cut there, the transition is applied at the first point past
-//! the crossing, and the state is *settled*: every surface the state sits on is examined with
-//! the new field, which decides between crossing, sliding and a further event at the same
-//! instant.
+//! on; a watched surface past which the end lies, or which the quartic model of the step
+//! (values and rates at the ends, the value at the midpoint) shows dipping past zero inside it
+//! (`Engine::interior`, in `events.rs`), is located on the dense output by the root finder (for an
+//! adaptive method after retrying the step shortened to end just past the event, where the
+//! interpolant is as accurate as the step); a step the quartic does not represent is rejected
+//! and halved. The earliest event is taken (ties go to the lowest surface index), the step is
+//! cut there, the transition is applied at the first point past the crossing, and the state is
+//! *settled*: every surface the state sits on is examined with the new field, which decides
+//! between crossing, sliding and a further event at the same instant.
 
 mod events;
 mod seed;
