@@ -492,3 +492,44 @@ fn a_pwm_comparator_switches_at_every_carrier_crossing_while_the_converter_slide
         assert!(ok, "{s:?}: carrier {carrier:e}, current {current:e}");
     }
 }
+
+hybrid::model! {
+    /// `x' = 10¹⁵`: a problem whose own time scale is far below one time unit.
+    pub model Fast {
+        state x;
+        mode Run { d(x) = 1e15; }
+    }
+}
+
+#[test]
+fn a_problem_on_a_short_time_scale_takes_the_steps_it_needs() {
+    let traj = simulate(
+        &Fast,
+        FastMode::Run,
+        0.0,
+        Fast::state(1.0),
+        1e-9,
+        &Options::default(),
+    )
+    .unwrap();
+    // x = 1 + 10¹⁵ t.
+    assert!(
+        (traj.last.x[0] - 1e6 - 1.0).abs() < 1e-8 * 1e6,
+        "{}",
+        traj.last.x[0]
+    );
+    // A first step or a largest step below the floor h_min_relative |t| is an option error.
+    for opts in [
+        Options {
+            h_init: Some(1e-16),
+            ..Options::default()
+        },
+        Options {
+            h_max: 1e-16,
+            ..Options::default()
+        },
+    ] {
+        let err = simulate(&Fast, FastMode::Run, 10.0, Fast::state(1.0), 11.0, &opts).unwrap_err();
+        assert!(matches!(err, Error::InvalidOptions { .. }), "{err}");
+    }
+}

@@ -71,7 +71,10 @@ pub struct Options {
     pub h_init: Option<f64>,
     /// Largest step of the adaptive method.
     pub h_max: f64,
-    /// Smallest step, relative to `max(1, |t|)`; a smaller required step is an error.
+    /// Smallest step, relative to `|t|` ([`Options::smallest_step`]); a smaller required step
+    /// is an error. Relative to the time itself, not to an absolute unit, so that a problem
+    /// whose own time scale is short (`x' = 10¹⁵` from `x = 1` at `t = 0`) can take the steps
+    /// it needs.
     pub h_min_relative: f64,
     /// Treatment of sliding on region surfaces.
     pub sliding: SlidingMethod,
@@ -173,6 +176,12 @@ impl Options {
         }
     }
 
+    /// The smallest step allowed at time `t`: `h_min_relative · |t|`, and at least the
+    /// smallest positive normal number (at `t = 0`).
+    pub fn smallest_step(&self, t: f64) -> f64 {
+        (self.h_min_relative * t.abs()).max(f64::MIN_POSITIVE)
+    }
+
     /// Checks every option; called at the start of each run.
     pub fn validate(&self, t0: f64, t_end: f64) -> Result<(), Error> {
         match self.method {
@@ -208,6 +217,24 @@ impl Options {
             return Err(invalid(
                 "h_min_relative",
                 format!("must lie in [0, 1e-3), got {}", self.h_min_relative),
+            ));
+        }
+        let floor = self.smallest_step(t0).max(self.smallest_step(t_end));
+        if let Some(h) = self.h_init {
+            if h < self.smallest_step(t0) {
+                return Err(invalid(
+                    "h_init",
+                    format!("{h:e} is below the smallest step at t0, h_min_relative |t0|"),
+                ));
+            }
+        }
+        if self.h_max < floor {
+            return Err(invalid(
+                "h_max",
+                format!(
+                    "{:e} is below the smallest step of the span, {floor:e}",
+                    self.h_max
+                ),
             ));
         }
         if let SlidingMethod::SeedBisection { step, halvings } = self.sliding {

@@ -431,7 +431,7 @@ where
             if remaining - h_try <= self.time_tol(self.t_end) {
                 h_try = remaining;
             }
-            let h_min = self.opt.h_min_relative * self.t.abs().max(1.0);
+            let h_min = self.opt.smallest_step(self.t);
             if h_try < h_min && h_try < remaining {
                 return Err(Error::StepSizeUnderflow {
                     h: h_try,
