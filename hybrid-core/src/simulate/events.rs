@@ -42,7 +42,8 @@ enum Interior {
 /// and the value `g_m` at `θ = ½`: `p(θ) + c θ²(1 − θ)²`, `p` the cubic Hermite interpolant
 /// of the ends, `c = 16 (g_m − p(½))`.
 struct Quartic {
-    ends: [f64; 4],
+    /// The coefficients `a₀..a₄` of `q(θ) = Σ aₖ θᵏ`.
+    a: [f64; 5],
     /// `g_m − p(½)`.
     correction: f64,
 }
@@ -50,35 +51,29 @@ struct Quartic {
 impl Quartic {
     fn new(ends: [f64; 4], gm: f64) -> Self {
         let [g0, g1, s0, s1] = ends;
-        let p_half = 0.5 * (g0 + g1) + 0.125 * (s0 - s1);
+        let correction = gm - (0.5 * (g0 + g1) + 0.125 * (s0 - s1));
+        let c = 16.0 * correction;
         Quartic {
-            ends,
-            correction: gm - p_half,
+            a: [
+                g0,
+                s0,
+                -3.0 * g0 - 2.0 * s0 + 3.0 * g1 - s1 + c,
+                2.0 * g0 + s0 - 2.0 * g1 + s1 - 2.0 * c,
+                c,
+            ],
+            correction,
         }
     }
 
-    /// The coefficients `a₀..a₄` of `q(θ) = Σ aₖ θᵏ`.
-    fn coefficients(&self) -> [f64; 5] {
-        let [g0, g1, s0, s1] = self.ends;
-        let c = 16.0 * self.correction;
-        [
-            g0,
-            s0,
-            -3.0 * g0 - 2.0 * s0 + 3.0 * g1 - s1 + c,
-            2.0 * g0 + s0 - 2.0 * g1 + s1 - 2.0 * c,
-            c,
-        ]
-    }
-
     fn at(&self, theta: f64) -> f64 {
-        let a = self.coefficients();
+        let a = self.a;
         (((a[4] * theta + a[3]) * theta + a[2]) * theta + a[1]) * theta + a[0]
     }
 
     /// `(θ, q(θ))` at the least of the minima of `q` inside `(0, 1)`: the sign changes of `q'`
     /// from negative to positive between the points `k/32`, narrowed by bisection.
     fn least_minimum(&self) -> Option<(f64, f64)> {
-        let a = self.coefficients();
+        let a = self.a;
         let slope = |t: f64| ((4.0 * a[4] * t + 3.0 * a[3]) * t + 2.0 * a[2]) * t + a[1];
         let mut best: Option<(f64, f64)> = None;
         let mut prev = (0.0, slope(0.0));

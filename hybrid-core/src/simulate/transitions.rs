@@ -183,12 +183,9 @@ where
         // of the other surfaces could answer for either side.
         let mut far = near;
         for c in 0..1 << k {
-            let m = near[c];
-            let f = mode_field(self.model, m, t, &x, &mut self.stats)?;
-            let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
-            far[c] = match self.model.transition(m, j, d, t, &(x - f * tau)) {
-                Transition::Switch(next) if next != m => next,
-                _ => return Ok(false),
+            far[c] = match self.mode_across(near[c], j, d)? {
+                Some(next) => next,
+                None => return Ok(false),
             };
         }
         // The set with `j`, in index order; `j` takes bit `pos` of the corner index.
@@ -252,17 +249,31 @@ where
             } else {
                 Direction::Rising
             };
-            let f = mode_field(self.model, m, self.t, &self.x, &mut self.stats)?;
-            let tau = f64::EPSILON.sqrt() * (1.0 + self.x.amax()) / (1.0 + f.amax());
-            if let Transition::Switch(across) =
-                self.model.transition(m, s, d, self.t, &(self.x - f * tau))
-            {
-                if across != m {
-                    return Ok(Some((s, across)));
-                }
+            if let Some(across) = self.mode_across(m, s, d)? {
+                return Ok(Some((s, across)));
             }
         }
         Ok(None)
+    }
+
+    /// The region mode across surface `s` from mode `m`, crossing it in direction `d`, asked at
+    /// a point just off the surfaces on `m`'s own side (back along its field by
+    /// `√ε (1 + ‖x‖∞)/(1 + ‖f‖∞)`): on a surface itself a model that finds regions by the
+    /// signs of the other surfaces could answer for either side. `None` when the crossing is
+    /// not a switch to another mode.
+    fn mode_across(
+        &mut self,
+        m: Md::Mode,
+        s: usize,
+        d: Direction,
+    ) -> Result<Option<Md::Mode>, Error> {
+        let (t, x) = (self.t, self.x);
+        let f = mode_field(self.model, m, t, &x, &mut self.stats)?;
+        let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+        Ok(match self.model.transition(m, s, d, t, &(x - f * tau)) {
+            Transition::Switch(next) if next != m => Some(next),
+            _ => None,
+        })
     }
 
     /// Whether a jump on another surface `i` to `state` (same mode) leaves a Filippov sliding
