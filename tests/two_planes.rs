@@ -8,13 +8,14 @@
 //! and the continuation is not unique; the test checks that point itself ([`is_two_fold`]),
 //! and both versions must reach it at the same time.
 //!
-//! 2 100 cases run with the tests (700 each of 2-D constant and affine and 3-D constant
-//! fields; in censuses on 2026-12-16, 20 000 of each gave no failure).
-//! `cargo test --release --test two_planes -- --ignored` runs the 3-D affine property and
-//! 20 000 more affine cases of each dimension. The 3-D affine one is open: a census of 5 000
-//! gave 7 two-folds (admitted, verified) and no failure, but about one case in 20 000 fails
-//! where sliding on the intersection ends tangentially and one version re-enters it once
-//! more (`SlidingEnd`, `SlidingStart`, `SlidingEnd` within 3e-7) while the other does not.
+//! 2 800 cases run with the tests (700 each of 2-D constant and affine and 3-D constant and
+//! affine fields). `cargo test --release --test two_planes -- --ignored` runs 20 000 more
+//! affine cases of each dimension. Censuses of the 3-D affine kind (2026-12-17) found a
+//! tangential exit from the intersection that the projection moved along it, face slides that
+//! turn back into the corner, two solutions for the weights in the square, and a flow exactly
+//! along a plane that lost its side, a slide re-entered at a tangency, a velocity `0/0` at a
+//! two-fold, and repeated exits at a fold of the weights; each has its own test below, the last
+//! one `#[ignore]`d and open (about one case in 400 000).
 
 use hybrid::nalgebra::SVector;
 use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
@@ -516,7 +517,6 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "open: about 1 in 20 000 cases the two versions part at a tangential exit from the intersection, see the module docs"]
     fn affine_fields_on_two_planes_in_3d(m in affine::<3>(true), x0 in start::<3>(), e in 6.0f64..11.0) {
         three_d(m, x0, e)?;
     }
@@ -748,7 +748,7 @@ fn sliding_into_a_corner_that_holds_nothing_leaves_in_the_consistent_mode() {
         a: [[[0.0; 2]; 2]; 4],
     };
     let x0 = State::<2>::new(0.6247992205241619, -1.7488707619824955);
-    let tol = 10f64.powf(-7.813151068943377);
+    let tol = 10f64.powf(-10.0);
     let opts = Options {
         rtol: tol,
         atol: tol,
@@ -859,7 +859,7 @@ fn sliding_into_a_two_fold_is_a_typed_error_at_the_two_fold() {
         -0.47266347459994584,
         0.04404050754919098,
     );
-    let tol = 10f64.powf(-7.912148464760168);
+    let tol = 10f64.powf(-10.0);
     let opts = Options {
         rtol: tol,
         atol: tol,
@@ -870,4 +870,564 @@ fn sliding_into_a_two_fold_is_a_typed_error_at_the_two_fold() {
     let fold = fold.expect("a two-fold");
     assert!((fold - 1.2527122).abs() < 1e-6, "{fold}");
     three_d(m, x0, 7.912148464760168).unwrap();
+}
+
+/// The fields of the four quadrants at `x`.
+fn fields_at<const N: usize>(m: &Affine<N>, x: &State<N>) -> [State<N>; 4] {
+    [0u8, 1, 2, 3].map(|q| m.field(Quad(q), 0.0, x))
+}
+
+/// The rate across plane `o` of Filippov sliding on plane `j` between the fields `f_minus`
+/// (below `j`) and `f_plus` (above): `w f⁻_o + (1 − w) f⁺_o`, `w = f⁺_j / (f⁺_j − f⁻_j)`.
+fn slide_rate<const N: usize>(f_minus: &State<N>, f_plus: &State<N>, j: usize) -> f64 {
+    let o = 1 - j;
+    let w = f_plus[j] / (f_plus[j] - f_minus[j]);
+    w * f_minus[o] + (1.0 - w) * f_plus[o]
+}
+
+/// Both versions from `x0` at tolerance `tol` (as the property runs them), and the
+/// hand-written trajectory.
+fn both_3d(m: &Affine<3>, x0: State<3>, tol: f64) -> Trajectory<Quad, 3> {
+    let mode_of = |q: Quad| Planes3d::MODES[usize::from(q.0)];
+    run_case(m, &planes3d(m), mode_of, quad_of_3d, x0, tol).unwrap();
+    let opts = Options {
+        rtol: tol,
+        atol: tol,
+        ..Options::default()
+    };
+    simulate(m, quadrant(m, &x0).unwrap(), 0.0, x0, 4.0, &opts).unwrap()
+}
+
+/// Sliding on the intersection (3-D, affine fields) ends tangentially, at a point where the
+/// Newton correction within Filippov's set is singular. The engine projects orthogonally onto
+/// the planes instead: before, that correction moved the state `1.1e-5` along the
+/// intersection within `1.2e-8` in time, and the two versions parted by that much. Now no
+/// step moves the state faster than the fastest of the four fields (twice it, for margin),
+/// which every Filippov solution obeys.
+#[test]
+fn a_tangential_exit_from_the_corner_does_not_move_the_state_along_it() {
+    let m = Affine::<3> {
+        c0: 0.0,
+        c1: -0.595375904774254,
+        b: [
+            [0.0, 1.4188613578667193, 0.9466215112266596],
+            [-1.3462851701217566, 1.7252871334141813, -1.183615209281987],
+            [1.39497938537815, -1.9495416553720712, 1.6809074714536278],
+            [1.3204156850810105, 0.0, -0.0592955603814822],
+        ],
+        a: [
+            [
+                [
+                    -0.8307076696854646,
+                    -0.8736748371984783,
+                    -0.2643569195356132,
+                ],
+                [-0.547522724368741, 0.949375861459471, 0.3705984042697047],
+                [0.3114528260113288, 0.4061483644670219, -0.9815827379067037],
+            ],
+            [
+                [0.0, 0.0, 0.37429034798877825],
+                [0.0, 0.9700303735910046, -0.8774733280726993],
+                [0.0, 0.5767441973449746, 0.07041711338004382],
+            ],
+            [
+                [
+                    0.23660257819631442,
+                    -0.8524287664694912,
+                    0.015108765336810579,
+                ],
+                [0.6167671198802843, 0.5320098803029732, 0.1558570597182629],
+                [
+                    -0.3896515898701478,
+                    -0.1531808058777453,
+                    -0.9913702539695638,
+                ],
+            ],
+            [
+                [0.0, 0.882028682951592, -0.7647696757397986],
+                [0.0, -0.3701528217418191, -0.10764561784817013],
+                [0.0, 0.0, 0.0],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(-1.5911826856142977, 0.0, 1.1554008830467162);
+    let traj = both_3d(&m, x0, 10f64.powf(-9.033288728258203));
+    assert!(traj
+        .events
+        .iter()
+        .any(|e| e.kind == hybrid::EventKind::SlidingEnd));
+    for w in traj.steps.windows(2) {
+        let speed = fields_at(&m, &w[1].x)
+            .iter()
+            .chain(fields_at(&m, &w[0].x).iter())
+            .fold(0.0f64, |s, f| s.max(f.amax()));
+        let moved = (w[1].x - w[0].x).amax();
+        assert!(
+            moved <= 2.0 * speed * (w[1].t - w[0].t) + 1e-12,
+            "{moved:e} in {:e} at {:?}",
+            w[1].t - w[0].t,
+            w[1]
+        );
+    }
+}
+
+/// Sliding on the intersection reaches the face `λ₀ = 0`, but there the face's slide (on
+/// `y = c₁` between Q0 and Q2) turns back into `x = c₀`: its rate across the plane passes zero
+/// from below to above. It is no way out (before, the engine alternated between it and the
+/// intersection until the event limit); the motion consistent with the four fields is Q1's,
+/// a constant field, so `x(4) = x_e + b₁ (4 − t_e)` from the exit `(t_e, x_e)`, which lies
+/// where the face's slide is tangent to `x = c₀`.
+#[test]
+fn a_face_slide_that_turns_back_into_the_corner_is_no_way_out() {
+    let m = Affine::<3> {
+        c0: 0.6426048255094574,
+        c1: -0.7938664004330621,
+        b: [
+            [-1.0633951532374153, 1.2787565330587098, 0.0],
+            [1.976773009362321, -1.3551708031295377, 0.0],
+            [1.8900633735766523, -1.970774413679448, -0.5200182085219041],
+            [-1.7443628328046474, 0.0, 0.0],
+        ],
+        a: [
+            [
+                [0.0, -0.44643887978836216, 0.0],
+                [0.0, 0.445328991811261, 0.0],
+                [0.0, -0.6261251697569586, 0.0],
+            ],
+            [[0.0; 3]; 3],
+            [
+                [0.0, -0.5275824241189622, 0.0],
+                [-0.7103508638795004, 0.8549406042312407, 0.8044684095933738],
+                [0.39856187589083414, -0.5359957122035296, -0.979494264749429],
+            ],
+            [
+                [0.0, 0.0, 0.47480002725104387],
+                [0.11018082939309433, 0.0, 0.0],
+                [0.0, 0.0, 0.0],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(-0.6149749745334507, 1.9541725842130804, 0.0);
+    let traj = both_3d(&m, x0, 10f64.powf(-7.859797025480264));
+    assert_eq!(traj.last.motion, hybrid::Motion::Mode(Quad(1)));
+    let n = traj.events.len();
+    let (e0, e1) = (&traj.events[n - 2], &traj.events[n - 1]);
+    assert!(
+        e0.kind == hybrid::EventKind::SlidingEnd && e1.kind == hybrid::EventKind::SlidingEnd,
+        "{:?}",
+        traj.events
+    );
+    assert_eq!((e0.surface, e1.surface, e0.t), (0, 1, e1.t));
+    let f = fields_at(&m, &e0.x);
+    assert!(
+        slide_rate(&f[0], &f[2], 1).abs() < 1e-6,
+        "{}",
+        slide_rate(&f[0], &f[2], 1)
+    );
+    let expected = e0.x + State::<3>::from(m.b[1]) * (4.0 - e0.t);
+    assert!((traj.last.x - expected).amax() < 1e-9, "{:?}", traj.last);
+}
+
+/// Sliding on the intersection reaches the face `λ₁ = 0` where the face's slide (on `x = c₀`
+/// between Q0 and Q1) does leave `y = c₁`: its rate across it is the location's residue,
+/// `+3e-8`, pointing back, but it passes zero from above to below. The motion continues on
+/// that slide (a test by the rate's sign alone takes it for a return, and finds no way out:
+/// `IntersectionSliding`). The exit lies where that slide is tangent to `y = c₁`, and the
+/// state stays on `x = c₀` below `y = c₁`.
+#[test]
+fn a_face_slide_that_leaves_to_second_order_continues_the_motion() {
+    let m = Affine::<3> {
+        c0: 0.4902209359304146,
+        c1: 0.0,
+        b: [
+            [0.0, 1.8228176725692637, 0.0],
+            [-1.6145678748826702, 1.7258115369815321, 0.0],
+            [-1.927109517727466, 0.0, -1.4781820942153716],
+            [-1.5925245988368133, 0.0, 0.0],
+        ],
+        a: [
+            [
+                [-0.8128197029625497, 0.0, -0.4536113753953354],
+                [0.4068500937469997, 0.0, 0.3904050760399543],
+                [0.0, 0.0, 0.7532319595627729],
+            ],
+            [[0.0, 0.0, 0.964912361572079], [0.0; 3], [0.0; 3]],
+            [
+                [0.0, 0.0, -0.1154483604196224],
+                [0.0, 0.0, 0.1688012304543685],
+                [0.0; 3],
+            ],
+            [[0.0; 3]; 3],
+        ],
+    };
+    let x0 = State::<3>::new(0.0, -0.579290571370182, 0.0);
+    let traj = both_3d(&m, x0, 1e-6);
+    let slide = hybrid::Motion::Filippov {
+        surface: 0,
+        alpha: Quad(0),
+        beta: Quad(1),
+        alpha_side: -1,
+    };
+    assert_eq!(traj.last.motion, slide, "{:?}", traj.events);
+    let exit = traj.events.last().unwrap();
+    assert_eq!(
+        (exit.kind, exit.surface),
+        (hybrid::EventKind::SlidingEnd, 1)
+    );
+    let f = fields_at(&m, &exit.x);
+    assert!(
+        slide_rate(&f[0], &f[1], 0).abs() < 1e-6,
+        "{}",
+        slide_rate(&f[0], &f[1], 0)
+    );
+    assert!((traj.last.x[0] - m.c0).abs() < 1e-12 && traj.last.x[1] < m.c1);
+}
+
+/// On the intersection two solutions for the weights lie in the square past `z* ≈ −1.7866`:
+/// the one the motion follows (moving down in `z`) and another whose velocity moves up. The
+/// motion keeps its own branch. Before, the nearer-to-the-square choice jumped between them at
+/// `z*` and the steps crawled there until the step limit (10 million steps). `z(4)` is checked
+/// against an integration written here: the bilinear weights by Newton's method continued from
+/// step to step, classic RK4 on `z' = v_z` from the start of the sliding.
+#[test]
+fn sliding_on_the_intersection_keeps_its_branch_of_weights() {
+    let m = Affine::<3> {
+        c0: 0.7592176998305507,
+        c1: 0.11357361716665704,
+        b: [
+            [1.243218473259911, 0.9597657335051215, -1.8466667585225047],
+            [-1.8798983572236345, 1.8021425843125076, 1.7513662305762097],
+            [0.17096750636529867, -0.8730830521000481, -1.877818514889137],
+            [
+                -0.9268964296692346,
+                -0.37292019138172217,
+                1.5720445758707275,
+            ],
+        ],
+        a: [
+            [
+                [0.6759050787485961, -0.9509178034863008, 0.10935171518212083],
+                [0.05060977478240636, 0.1858622973239883, 0.5496499691534908],
+                [-0.29018857650020036, 0.8739299817117481, 0.9189851548290104],
+            ],
+            [
+                [
+                    -0.899902499501603,
+                    0.20280100381392252,
+                    -0.031025091257211423,
+                ],
+                [
+                    -0.1500389730239171,
+                    -0.648671750603818,
+                    -0.49354676055137703,
+                ],
+                [0.862348826077048, 0.36973927137630613, -0.4080331853439463],
+            ],
+            [
+                [
+                    0.32298678146290216,
+                    -0.09269439279101532,
+                    0.04077893960011192,
+                ],
+                [-0.8580395729824413, -0.9688712453302744, 0.8891616530489237],
+                [
+                    -0.5269127691096864,
+                    -0.32993045529075093,
+                    -0.8451445514545635,
+                ],
+            ],
+            [
+                [-0.4715031466695119, -0.362716033761197, -0.7132480563945316],
+                [-0.3731829159116953, 0.7875157758318327, -0.598097750158542],
+                [0.829767766604927, -0.36052656996195087, 0.49403069330212657],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(0.5961281258031317, 1.261835578186024, 2.0013480868611957);
+    let traj = both_3d(&m, x0, 10f64.powf(-10.859790843438105));
+    assert!(traj.stats.steps_accepted < 2_000, "{:?}", traj.stats);
+    let start = traj
+        .events
+        .iter()
+        .find(|e| e.kind == hybrid::EventKind::SlidingStart && e.after.codimension() == 2)
+        .unwrap();
+    assert!(traj.last.motion.codimension() == 2, "{:?}", traj.last);
+    // λ solving Σ_c w_c(λ) f_c · e_j = 0 (j = 0, 1) by Newton from `l`, and v_z.
+    let weights = |z: f64, mut l: [f64; 2]| {
+        let f = fields_at(&m, &State::<3>::new(m.c0, m.c1, z));
+        let g = |l: [f64; 2], j: usize| {
+            let w = [
+                (1.0 - l[0]) * (1.0 - l[1]),
+                l[0] * (1.0 - l[1]),
+                (1.0 - l[0]) * l[1],
+                l[0] * l[1],
+            ];
+            (0..4).map(|c| w[c] * f[c][j]).sum::<f64>()
+        };
+        for _ in 0..30 {
+            let (g0, g1) = (g(l, 0), g(l, 1));
+            let d = |j: usize, i: usize| {
+                let e = 1e-7;
+                let mut p = l;
+                p[i] += e;
+                (g(p, j) - g(l, j)) / e
+            };
+            let [d00, d01, d10, d11] = [d(0, 0), d(0, 1), d(1, 0), d(1, 1)];
+            let det = d00 * d11 - d01 * d10;
+            l[0] -= (g0 * d11 - g1 * d01) / det;
+            l[1] -= (g1 * d00 - g0 * d10) / det;
+        }
+        let w = [
+            (1.0 - l[0]) * (1.0 - l[1]),
+            l[0] * (1.0 - l[1]),
+            (1.0 - l[0]) * l[1],
+            l[0] * l[1],
+        ];
+        (l, (0..4).map(|c| w[c] * f[c][2]).sum::<f64>())
+    };
+    let (mut l, _) = weights(start.x[2], [0.5, 0.5]);
+    assert!(l.iter().all(|v| (0.0..=1.0).contains(v)), "{l:?}");
+    let steps = 20_000;
+    let h = (4.0 - start.t) / f64::from(steps);
+    let mut z = start.x[2];
+    for _ in 0..steps {
+        let (l1, k1) = weights(z, l);
+        let (_, k2) = weights(z + 0.5 * h * k1, l1);
+        let (_, k3) = weights(z + 0.5 * h * k2, l1);
+        let (l4, k4) = weights(z + h * k3, l1);
+        z += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        l = l4;
+    }
+    assert!(
+        (traj.last.x[2] - z).abs() < 1e-8,
+        "{} vs {z}",
+        traj.last.x[2]
+    );
+}
+
+/// A flow exactly along the plane `x = 0` (Q0's field `(0, 1)`, from `(0, −1)`) reaches the
+/// corner at `t = 1`. On the plane the sign of `h` says nothing; the side is Q0's own, so at
+/// the corner the crossing of `x = 0` that Q2's field `(1, 1)` makes is seen, and the motion
+/// consistent with all four fields is Q3's `(2, 1)`: `x(2) = (2, 1)`. Before, the side was
+/// taken as positive, the motion went on in Q2 to the right of the plane and ended at `(1, 1)`.
+#[test]
+fn a_flow_along_a_plane_keeps_the_side_of_its_mode() {
+    let m = Affine::<2> {
+        c0: 0.0,
+        c1: 0.0,
+        b: [[0.0, 1.0], [0.0, 1.0], [1.0, 1.0], [2.0, 1.0]],
+        a: [[[0.0; 2]; 2]; 4],
+    };
+    let x0 = State::<2>::new(0.0, -1.0);
+    let hand = simulate(&m, Quad(0), 0.0, x0, 2.0, &Options::default()).unwrap();
+    let mac = simulate(
+        &planes2d(&m),
+        Planes2d::MODES[0],
+        0.0,
+        x0,
+        2.0,
+        &Options::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        hand.last.motion,
+        hybrid::Motion::Mode(Quad(3)),
+        "{:?}",
+        hand.events
+    );
+    assert_eq!(quad_of_2d(mac.last.motion.base_mode()), Quad(3));
+    for last in [hand.last.x, mac.last.x] {
+        assert!((last - State::<2>::new(2.0, 1.0)).amax() < 1e-12, "{last}");
+    }
+    check_sides(&m, &hand, |q| q).unwrap();
+}
+
+/// Open: sliding on the intersection ends at a fold of its weights again and again (slide on
+/// `y = c₁`, back onto `x = c₀`, the intersection, the fold; about twenty cycles of 0.05). Each
+/// cycle leaves from the same point, but the velocity has a square-root singularity in its
+/// derivative at the fold, the steps' error estimates miss it, and at `tol = 1e-6` the macro
+/// and hand-written versions part by up to `7e-4` in event time (`1e-5` at `1e-7`, `8e-7` at
+/// `1e-9`), beyond the `100 tol` the property allows. One case in about 400 000 of the 3-D
+/// affine property.
+#[test]
+#[ignore = "open: repeated exits at a fold of the intersection's weights lose the tolerance"]
+fn repeated_fold_exits_keep_the_versions_within_a_hundred_tolerances() {
+    let m = Affine::<3> {
+        c0: 0.5780257745838189,
+        c1: -0.8959081631267282,
+        b: [
+            [-1.1686564064733889, 1.1240941717952726, 0.3583890970632344],
+            [-1.1767348207974924, 0.5006979927360773, -1.7836504148117738],
+            [1.5951211986798766, 1.3493288828890166, -1.987764470761649],
+            [-1.9832307300707521, 1.8804872901193994, 0.0],
+        ],
+        a: [
+            [
+                [
+                    -0.5177856210243391,
+                    -0.41634582188366237,
+                    0.07078574892897005,
+                ],
+                [0.6376226177975951, -0.4043018024176448, 0.3977543613860019],
+                [0.0, 0.8344714868891064, -0.7461781702753247],
+            ],
+            [
+                [-0.7324491743079201, 0.8643873613909734, 0.776338303553986],
+                [
+                    0.6697374193705046,
+                    -0.41432829474789273,
+                    -0.13960021554856528,
+                ],
+                [0.0, 0.0, 0.6177584088223912],
+            ],
+            [
+                [
+                    -0.9970646052990282,
+                    -0.2801937629511319,
+                    -0.8744696072272496,
+                ],
+                [0.9441158697292146, 0.3562329568770905, 0.8186919046541057],
+                [0.0, 0.0, 0.5985003124570957],
+            ],
+            [
+                [-0.6094628804918062, 0.5627959906046394, -0.5720806168845959],
+                [
+                    -0.43713486969672977,
+                    -0.7031920936126769,
+                    0.6169334152054164,
+                ],
+                [0.0, 0.0, 0.0],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(0.0, -0.5387965167316813, -2.1240840978840536);
+    both_3d(&m, x0, 1e-6);
+}
+
+/// Both versions from `x0` end with `Error::TwoFold` at a point the test confirms itself.
+fn ends_at_a_two_fold(m: &Affine<3>, x0: State<3>, tol: f64) {
+    let opts = Options {
+        rtol: tol,
+        atol: tol,
+        ..Options::default()
+    };
+    let q0 = quadrant(m, &x0).unwrap();
+    let hand = simulate(m, q0, 0.0, x0, 4.0, &opts).unwrap_err();
+    let mac = simulate(
+        &planes3d(m),
+        Planes3d::MODES[usize::from(q0.0)],
+        0.0,
+        x0,
+        4.0,
+        &opts,
+    )
+    .unwrap_err();
+    for e in [hand.error, mac.error] {
+        match e {
+            hybrid::Error::TwoFold { surface, at } => assert!(is_two_fold(m, surface.index, &at)),
+            e => panic!("{e}"),
+        }
+    }
+}
+
+/// A slide on `x = c₀` ends where Q3's normal component vanishes, near a two-fold (Q2's is
+/// `4e-6`). Q3's field then curves back into the plane: the crossing it makes there is
+/// decided at second order, and Q2 presses back, so the slide starts again (before, the
+/// first-order sign of Q3's rounding made it a repelling surface, a hundred times at one
+/// instant). It reaches the two-fold `5e-6` later.
+#[test]
+fn a_slide_whose_exit_curves_back_slides_again_up_to_the_two_fold() {
+    let m = Affine::<3> {
+        c0: 0.9261964218735869,
+        c1: 0.0,
+        b: [
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [
+                0.46015911990031194,
+                -0.6888966184796381,
+                0.27947925602288926,
+            ],
+            [1.7647732396357896, 0.0, -1.7258640223531272],
+        ],
+        a: [
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [
+                [
+                    -0.3014059908704844,
+                    0.04207113170076627,
+                    0.25617707854867594,
+                ],
+                [0.0, -0.8117439418586548, 0.0],
+                [-0.5001538945266586, 0.0, -0.5851762670032895],
+            ],
+            [
+                [
+                    -0.08752162403803451,
+                    -0.7196728893325313,
+                    -0.37448311805315726,
+                ],
+                [0.6227639315498271, 0.05505634680805165, -0.5677416817348078],
+                [-0.5839586810585723, 0.2640432387280649, 0.0],
+            ],
+        ],
+    };
+    ends_at_a_two_fold(
+        &m,
+        State::<3>::new(1.4024121301327075, 2.4088172234461904, 1.6206201544445442),
+        10f64.powf(-6.476367203338962),
+    );
+}
+
+/// A slide on `y = c₁` approaches a two-fold where `fβn − fαn` vanishes with both normal
+/// components, and the sliding velocity is `0/0` at a stage point: `Error::TwoFold` there, not
+/// a non-finite field.
+#[test]
+fn a_sliding_velocity_that_is_zero_over_zero_is_a_two_fold() {
+    let m = Affine::<3> {
+        c0: 0.0,
+        c1: -0.8329439890692465,
+        b: [
+            [0.0, 0.0, 0.0],
+            [-1.1088284070616903, 0.2743894858972901, -1.7301478138592803],
+            [0.0, 0.0, 0.0],
+            [-1.111432634613826, 0.515501351542861, 1.0905655634507727],
+        ],
+        a: [
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [
+                [-0.72363484840489, 0.9836180937136683, -0.5271523459972711],
+                [
+                    0.7110554188920005,
+                    -0.6440578450625526,
+                    -0.18865647322602835,
+                ],
+                [
+                    -0.5237465570380749,
+                    -0.9204140327878797,
+                    -0.7572973266633797,
+                ],
+            ],
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [
+                [
+                    0.9682592664638906,
+                    -0.17356697972471563,
+                    0.030667002405651008,
+                ],
+                [
+                    -0.9559589302909202,
+                    -0.9294243297700472,
+                    -0.23601965615919582,
+                ],
+                [0.9046442347779415, -0.1004831747751859, 0.8305833267435899],
+            ],
+        ],
+    };
+    ends_at_a_two_fold(
+        &m,
+        State::<3>::new(2.9362019779347266, -1.5530456222761193, 1.4032991977263745),
+        10f64.powf(-9.069199837222346),
+    );
 }

@@ -68,21 +68,30 @@ fn weight_slope(c: usize, i: usize, l: &Weights, k: usize) -> f64 {
         .product::<f64>()
 }
 
-/// The real roots of `a λ² + b λ + c` (a degree lower when `a` is negligible), stably.
+/// The real roots of `a λ² + b λ + c` by branch, `[(−b − √Δ)/2a, (−b + √Δ)/2a]` (`Δ = b² −
+/// 4ac`), computed stably; where `a` is negligible, the one finite root `−c/b` on the branch
+/// it continues (`+` for `b > 0`, `−` for `b < 0`).
 fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
     let scale = a.abs().max(b.abs()).max(c.abs());
     if scale == 0.0 {
         return [None, None];
     }
     if a.abs() <= 1e-12 * scale {
-        return [(b != 0.0).then(|| -c / b), None];
+        let root = (b != 0.0).then(|| -c / b);
+        return if b > 0.0 { [None, root] } else { [root, None] };
     }
     let disc = b * b - 4.0 * a * c;
     if disc < 0.0 {
         return [None, None];
     }
+    // q/a is the root of branch −sign(b), c/q that of branch +sign(b).
     let q = -0.5 * (b + b.signum() * disc.sqrt());
-    [Some(q / a), (q != 0.0).then(|| c / q)]
+    let (by_q, by_c) = (Some(q / a), (q != 0.0).then(|| c / q));
+    if b.is_sign_negative() {
+        [by_c, by_q]
+    } else {
+        [by_q, by_c]
+    }
 }
 
 /// Solves the `k × k` system `m x = r` (`k ≤ 3`) by Gaussian elimination with partial
@@ -164,22 +173,40 @@ impl<const N: usize> Corner<N> {
         (den != 0.0).then(|| num / den)
     }
 
-    /// Two surfaces: the real solution of the quadratic nearest to the unit square.
-    fn bilinear_weights(&self) -> Option<Weights> {
+    /// Two surfaces: the solutions by branch, one per real root `λ₀` of the quadratic
+    /// ([`quadratic_roots`]).
+    fn bilinear_weights(&self) -> [Option<Weights>; 2] {
+        let [qa, qb, qc] = self.quadratic();
+        quadratic_roots(qa, qb, qc)
+            .map(|root| root.and_then(|l0| self.second(l0).map(|l1| [l0, l1, 0.0])))
+    }
+
+    /// The coefficients `[a, b, c]` of the quadratic `A D − B C = a λ₀² + b λ₀ + c` (two
+    /// surfaces).
+    fn quadratic(&self) -> [f64; 3] {
         let [n0, n1, _] = self.n;
-        // A D − B C with A = a0 + a1 λ₀, … (coefficients of λ₀⁰ and λ₀¹).
+        // A = a0 + a1 λ₀, … (coefficients of λ₀⁰ and λ₀¹).
         let (a0, a1) = (n0[0], n0[1] - n0[0]);
         let (b0, b1) = (n0[2], n0[3] - n0[2]);
         let (c0, c1) = (n1[0], n1[1] - n1[0]);
         let (d0, d1) = (n1[2], n1[3] - n1[2]);
-        let qa = a1 * d1 - b1 * c1;
-        let qb = a0 * d1 + a1 * d0 - b0 * c1 - b1 * c0;
-        let qc = a0 * d0 - b0 * c0;
-        quadratic_roots(qa, qb, qc)
-            .into_iter()
-            .flatten()
-            .filter_map(|l0| self.second(l0).map(|l1| [l0, l1, 0.0]))
-            .min_by(|p, q| outside(p, 2).total_cmp(&outside(q, 2)))
+        [
+            a1 * d1 - b1 * c1,
+            a0 * d1 + a1 * d0 - b0 * c1 - b1 * c0,
+            a0 * d0 - b0 * c0,
+        ]
+    }
+
+    /// Two surfaces past a fold (no real root): the weights at the vertex of the quadratic,
+    /// `λ₀ = −b/2a`, where both roots met at the fold, so that the velocity of stage points
+    /// past the fold continues the one at the fold.
+    fn vertex(&self) -> Option<Weights> {
+        let [qa, qb, qc] = self.quadratic();
+        if qa.abs() <= 1e-12 * qa.abs().max(qb.abs()).max(qc.abs()) {
+            return None;
+        }
+        let l0 = -qb / (2.0 * qa);
+        self.second(l0).map(|l1| [l0, l1, 0.0])
     }
 
     /// Three surfaces: Newton's method on `g(λ) = 0` from the centre of the cube, accepted when
@@ -203,27 +230,58 @@ impl<const N: usize> Corner<N> {
         None
     }
 
-    /// The weights `λ` of the sliding field (unclamped), or `None` when there is no solution
-    /// (or, for three surfaces, Newton's method does not find one).
-    pub fn weights(&self) -> Option<Weights> {
+    /// The weights `λ` of the sliding field (unclamped) on `branch`, or `None` where that
+    /// solution does not exist (or, for three surfaces, Newton's method does not find one).
+    ///
+    /// On two surfaces the tangency conditions have up to two solutions, one per root of the
+    /// quadratic in `λ₀`: `branch` 0 takes `(−b − √Δ)/2a`, 1 takes `(−b + √Δ)/2a`. Where both
+    /// lie in the square the sliding vector is not unique; a motion keeps the branch it
+    /// entered on, so that its velocity is continuous and it ends where that branch leaves the
+    /// square (or ceases to exist at a fold), never by jumping to the other one. On three
+    /// surfaces `branch` is not used.
+    pub fn weights(&self, branch: u8) -> Option<Weights> {
         match self.k {
-            2 => self.bilinear_weights(),
+            2 => self.bilinear_weights()[usize::from(branch & 1)],
             _ => self.newton_weights(),
         }
     }
 
-    /// Whether the weights exist and lie in the unit cube within `1e-9`.
-    pub fn inside(&self) -> bool {
-        self.weights().is_some_and(|l| outside(&l, self.k) <= 1e-9)
+    /// The solution nearest to the unit cube and its branch (the lower branch on a tie).
+    pub fn nearest(&self) -> Option<(Weights, u8)> {
+        match self.k {
+            2 => self
+                .bilinear_weights()
+                .into_iter()
+                .zip(0u8..)
+                .filter_map(|(l, b)| l.map(|l| (l, b)))
+                .min_by(|p, q| outside(&p.0, 2).total_cmp(&outside(&q.0, 2))),
+            _ => self.newton_weights().map(|l| (l, 0)),
+        }
     }
 
-    /// The sliding velocity and the exit functions, from one solution for the weights:
+    /// The branch of a solution that lies in the unit cube within `1e-9`, if any
+    /// ([`Self::nearest`]).
+    pub fn inside(&self) -> Option<u8> {
+        self.nearest()
+            .filter(|(l, _)| outside(l, self.k) <= 1e-9)
+            .map(|(_, b)| b)
+    }
+
+    /// Whether the solution on `branch` exists and lies inside the unit cube, `1e-9` or more
+    /// from its faces (where no exit function is about to fire).
+    pub fn interior(&self, branch: u8) -> bool {
+        self.weights(branch)
+            .is_some_and(|l| l[..self.k].iter().all(|v| (1e-9..=1.0 - 1e-9).contains(v)))
+    }
+
+    /// The sliding velocity and the exit functions, from the solution on `branch`:
     /// `v(λ)` with `λ` clamped to the unit cube (so that stage points of a step that overshoots
-    /// the end of the sliding still see a field of Filippov's set), and
+    /// the end of the sliding still see a field of Filippov's set; past a fold, where the
+    /// branch has ceased to exist, the weights at the vertex of the quadratic), and
     /// `[λ₀, 1 − λ₀, λ₁, 1 − λ₁, …]`, all positive while the sliding lasts (`+∞` past the `k`
     /// surfaces; `−1` each when there is no solution at all).
-    pub fn solve(&self) -> (State<N>, Exits) {
-        let weights = self.weights();
+    pub fn solve(&self, branch: u8) -> (State<N>, Exits) {
+        let weights = self.weights(branch);
         let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
         for j in 0..self.k {
             (e[2 * j], e[2 * j + 1]) = match weights {
@@ -231,28 +289,39 @@ impl<const N: usize> Corner<N> {
                 None => (-1.0, -1.0),
             };
         }
+        let past_fold = || (self.k == 2).then(|| self.vertex()).flatten();
         let l = weights
+            .or_else(past_fold)
             .unwrap_or([0.5; MAX_SURFACES])
             .map(|v| v.clamp(0.0, 1.0));
         let v =
             (0..self.corners()).fold(State::zeros(), |v, c| v + self.f[c] * weight(c, &l, self.k));
         (v, e)
     }
+}
 
-    /// The Newton correction `δx` that puts the state back on all surfaces to first order,
-    /// moving within Filippov's set: `δx = [∂v/∂λ₀ … ∂v/∂λ_{k−1}] μ`, `M μ = −h`,
-    /// `M = ∂g/∂λ` (`∇hⱼ · ∂v/∂λᵢ`), for surface values `h`. `None` when `M` is singular.
-    pub fn correction(&self, h: &Weights) -> Option<State<N>> {
-        let l = self.weights()?;
-        let mu = solve(self.jacobian(&l), h.map(|v| -v), self.k)?;
-        let mut dx = State::<N>::zeros();
-        for (i, m) in mu.iter().enumerate().take(self.k) {
-            for c in 0..self.corners() {
-                dx += self.f[c] * (weight_slope(c, i, &l, self.k) * m);
-            }
+/// The Newton correction `δx` that puts a state with surface values `h` back on all `k`
+/// surfaces to first order, orthogonally: the least-norm solution of `G δx = −h`, the rows of
+/// `G` the gradients `∇hⱼ`, `δx = Gᵀ μ` with `G Gᵀ μ = −h`. `None` when the gradients are
+/// linearly dependent (or not finite).
+///
+/// Orthogonal rather than within Filippov's set (along `∂v/∂λᵢ`, `∂g/∂λ μ = −h`): that one has
+/// a tangential part of order `|h| / |det ∂g/∂λ|`, unbounded where `∂g/∂λ` becomes singular,
+/// as it does at a tangential exit from the intersection.
+pub(crate) fn onto_surfaces<const N: usize>(g: &[State<N>], h: &Weights) -> Option<State<N>> {
+    let k = g.len();
+    let mut m = [[0.0; MAX_SURFACES]; MAX_SURFACES];
+    for (i, row) in m.iter_mut().enumerate().take(k) {
+        for (j, v) in row.iter_mut().enumerate().take(k) {
+            *v = g[i].dot(&g[j]);
         }
-        Some(dx)
     }
+    let mu = solve(m, h.map(|v| -v), k)?;
+    let dx = g
+        .iter()
+        .zip(&mu)
+        .fold(State::<N>::zeros(), |dx, (gj, m)| dx + gj * *m);
+    dx.iter().all(|v| v.is_finite()).then_some(dx)
 }
 
 /// The side (`±1`) of surface `j` on which corner `c` lies: `+1` where bit `j` of `c` is set.
@@ -302,8 +371,10 @@ impl<const N: usize> Corner<N> {
     /// In that order of preference (slides before modes, positive sides first): the first one
     /// that holds, or `None` when none does. Where the fields' convex hull holds a vector
     /// tangent to both surfaces but none of these hold, the solution stays at the corner.
-    /// For a corner of two surfaces (`k = 2`) only.
-    pub fn leave(&self) -> Option<Leave> {
+    /// `except` is a slide known not to leave (tangent to the other surface, and returning to
+    /// it to second order), which the first-order signs cannot tell. For a corner of two
+    /// surfaces (`k = 2`) only.
+    pub fn leave(&self, except: Option<Leave>) -> Option<Leave> {
         debug_assert_eq!(self.k, 2, "a corner of two surfaces");
         let n = &self.n;
         let tol = self.rounding();
@@ -314,7 +385,7 @@ impl<const N: usize> Corner<N> {
                 let minus = usize::from(positive) << o;
                 let plus = minus | 1 << j;
                 let (a, b) = (n[j][minus], n[j][plus]);
-                if !(a > tol && b < -tol) {
+                if !(a > tol && b < -tol) || except == Some(Leave::Slide { j, positive }) {
                     continue;
                 }
                 let w = b / (b - a);
@@ -420,28 +491,20 @@ mod tests {
     #[test]
     fn decoupled_relays_give_each_relay_its_own_sliding() {
         let two = relays([0.5, -0.3]);
-        let l = two.weights().unwrap();
+        let (l, branch) = two.nearest().unwrap();
         assert!(
             (l[0] - 0.75).abs() < 1e-15 && (l[1] - 0.35).abs() < 1e-15,
             "{l:?}"
         );
-        assert!(two.solve().0.amax() < 1e-15);
-        // The correction returns a displaced state to both surfaces at once (linear fields).
-        let dx = two.correction(&[0.01, -0.02, 0.0]).unwrap();
-        assert!(
-            (dx[0] + 0.01).abs() < 1e-15 && (dx[1] - 0.02).abs() < 1e-15,
-            "{dx}"
-        );
+        assert!(two.solve(branch).0.amax() < 1e-15);
 
         let three = relays([0.5, -0.3, 0.2]);
-        let l = three.weights().unwrap();
+        let l = three.weights(0).unwrap();
         for (lj, dj) in l.iter().zip([0.5, -0.3, 0.2]) {
             assert!((lj - (1.0 + dj) / 2.0).abs() < 1e-14, "{l:?}");
         }
-        assert!(three.solve().0.amax() < 1e-14);
-        let dx = three.correction(&[0.01, -0.02, 0.03]).unwrap();
-        assert!((dx - vector![-0.01, 0.02, -0.03]).amax() < 1e-15, "{dx}");
-        assert_eq!(three.solve().1[5], 1.0 - l[2]);
+        assert!(three.solve(0).0.amax() < 1e-14);
+        assert_eq!(three.solve(0).1[5], 1.0 - l[2]);
     }
 
     /// Coupled cases: the velocity found is tangent to every surface.
@@ -469,8 +532,8 @@ mod tests {
             f,
             n: [rates(&f, &h0), rates(&f, &h1), [0.0; CORNERS]],
         };
-        assert!(two.inside());
-        let v = two.solve().0;
+        let branch = two.inside().unwrap();
+        let v = two.solve(branch).0;
         assert!(h0(&v).abs() < 1e-15 && h1(&v).abs() < 1e-15);
 
         // Three relays coupled through the other relays' signs.
@@ -493,8 +556,8 @@ mod tests {
                 rates(&f3, &h2),
             ],
         };
-        assert!(three.inside(), "{:?}", three.weights());
-        assert!(three.solve().0.amax() < 1e-12, "{}", three.solve().0);
+        assert!(three.inside().is_some(), "{:?}", three.weights(0));
+        assert!(three.solve(0).0.amax() < 1e-12, "{}", three.solve(0).0);
     }
 
     /// Constant fields `f[c]` around the corner of `x = 0` and `y = 0` in the plane.
@@ -514,12 +577,12 @@ mod tests {
         // Relay 0 holds, relay 1's drift 1.5 carries it up across y = 0 on both sides: the
         // weights leave the square (λ₁ = 1.25), and the motion is relay 0's slide above y = 0.
         let relay = relays([0.5, 1.5]);
-        assert!(!relay.inside());
+        assert!(relay.inside().is_none());
         let slide = Leave::Slide {
             j: 0,
             positive: true,
         };
-        assert_eq!(relay.leave(), Some(slide));
+        assert_eq!(relay.leave(None), Some(slide));
         // Only the field of corner 2 (x < 0, y > 0) moves into its own region; the slides
         // along x = 0 below y = 0 and along y = 0 right of x = 0 move towards the corner.
         let c = plane([
@@ -528,15 +591,15 @@ mod tests {
             [-1.583, 1.701],
             [-0.714, -1.856],
         ]);
-        assert!(!c.inside());
-        assert_eq!(c.leave(), Some(Leave::Mode(2)));
+        assert!(c.inside().is_none());
+        assert_eq!(c.leave(None), Some(Leave::Mode(2)));
         // Every field points away into its own region: each is consistent, the positive one
         // is taken.
         let away = plane([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]]);
-        assert_eq!(away.leave(), Some(Leave::Mode(3)));
+        assert_eq!(away.leave(None), Some(Leave::Mode(3)));
         // A rotation around the corner: nothing leaves it.
         let spin = plane([[1.0, -1.0], [1.0, 1.0], [-1.0, -1.0], [-1.0, 1.0]]);
-        assert_eq!(spin.leave(), None);
+        assert_eq!(spin.leave(None), None);
     }
 
     #[test]
@@ -545,7 +608,11 @@ mod tests {
         let r = quadratic_roots(1.0, -(2.0 + 1e-9), 2e-9);
         let small = r.into_iter().flatten().fold(f64::INFINITY, f64::min);
         assert!((small - 1e-9).abs() < 1e-24, "{small}");
-        assert_eq!(quadratic_roots(0.0, 2.0, -1.0), [Some(0.5), None]);
+        assert_eq!(quadratic_roots(0.0, 2.0, -1.0), [None, Some(0.5)]);
+        assert_eq!(quadratic_roots(0.0, -2.0, 1.0), [Some(0.5), None]);
+        // λ² − 3λ + 2 and its negation: the branches are (3 ∓ 1)/2 whatever the signs.
+        assert_eq!(quadratic_roots(1.0, -3.0, 2.0), [Some(1.0), Some(2.0)]);
+        assert_eq!(quadratic_roots(-1.0, 3.0, -2.0), [Some(2.0), Some(1.0)]);
         assert_eq!(quadratic_roots(1.0, 0.0, 1.0), [None, None]);
     }
 
@@ -557,5 +624,21 @@ mod tests {
         assert!((x[0] - 1.4).abs() < 1e-14 && (x[1] - 1.6).abs() < 1e-14);
         assert!((x[2] - 1.8).abs() < 1e-14);
         assert!(solve([[1.0, 2.0, 0.0], [2.0, 4.0, 0.0], [0.0; 3]], [1.0; 3], 2).is_none());
+    }
+
+    /// The correction onto two planes through the origin is the orthogonal projection onto
+    /// their line of intersection (closed form: subtract the components along the normals).
+    #[test]
+    fn the_correction_is_the_orthogonal_projection_onto_the_intersection() {
+        // h₀ = x₀ + x₂, h₁ = x₁; the line x₀ = −x₂, x₁ = 0 has direction (1, 0, −1)/√2.
+        let (g0, g1) = (vector![1.0, 0.0, 1.0], vector![0.0, 1.0, 0.0]);
+        let x = vector![0.3, -0.2, 0.5];
+        let h = [x[0] + x[2], x[1], 0.0];
+        let dx = onto_surfaces(&[g0, g1], &h).unwrap();
+        let d = vector![1.0, 0.0, -1.0] / 2f64.sqrt();
+        let nearest = d * d.dot(&x);
+        assert!((x + dx - nearest).amax() < 1e-15, "{}", x + dx);
+        // Dependent gradients have no correction.
+        assert!(onto_surfaces(&[g0, g0 * 2.0], &h).is_none());
     }
 }

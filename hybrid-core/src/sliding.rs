@@ -215,7 +215,7 @@ where
         Ok((v, end))
     } else {
         Err(filippov_error(
-            model, surface, alpha, beta, alpha_side, t, x,
+            model, surface, alpha, beta, alpha_side, t, x, stats,
         ))
     }
 }
@@ -293,12 +293,14 @@ where
 }
 
 /// The velocity of sliding on the intersection of `surfaces[..count]` at `(t, x)`, checked for
-/// finiteness, with its exit values (one solution for the weights serves both).
+/// finiteness, with its exit values (one solution for the weights, on `branch`, serves both).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
     model: &Md,
     surfaces: &[usize; MAX_SURFACES],
     count: u8,
     modes: &[Md::Mode; CORNERS],
+    branch: u8,
     t: f64,
     x: &State<N>,
     stats: &mut Stats,
@@ -306,7 +308,7 @@ pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let (v, e) = intersection_point(model, surfaces, count, modes, t, x, stats)?.solve();
+    let (v, e) = intersection_point(model, surfaces, count, modes, t, x, stats)?.solve(branch);
     if v.iter().all(|c| c.is_finite()) {
         Ok((v, e))
     } else {
@@ -315,14 +317,17 @@ where
             count,
             modes: *modes,
             entered: 0,
+            branch,
         };
         Err(Error::NonFiniteField(at(model, t, &motion, x)))
     }
 }
 
-/// The error of a non-finite Filippov velocity (cold: out of the stage loop).
+/// The error of a non-finite Filippov velocity (cold: out of the stage loop): at a two-fold,
+/// where `fβn − fαn` vanishes with both, [`Error::TwoFold`]; otherwise a non-finite field.
 #[cold]
 #[inline(never)]
+#[allow(clippy::too_many_arguments)]
 fn filippov_error<Md, const N: usize, const S: usize>(
     model: &Md,
     surface: usize,
@@ -331,6 +336,7 @@ fn filippov_error<Md, const N: usize, const S: usize>(
     alpha_side: i8,
     t: f64,
     x: &State<N>,
+    stats: &mut Stats,
 ) -> Error
 where
     Md: Model<N, S>,
@@ -341,7 +347,36 @@ where
         beta,
         alpha_side,
     };
-    Error::NonFiniteField(at(model, t, &motion, x))
+    let here = at(model, t, &motion, x);
+    match two_fold(model, surface, alpha, beta, t, x, stats) {
+        Ok(true) => Error::TwoFold {
+            surface: SurfaceRef::of(model, surface),
+            at: here,
+        },
+        // A non-finite field or normal component: the velocity's own error.
+        Ok(false) | Err(_) => Error::NonFiniteField(here),
+    }
+}
+
+/// Whether `(t, x)` is a two-fold of `surface` between `alpha` and `beta`: both normal
+/// components vanish, `|∇h · f| ≤ 10⁻⁶ ‖∇h‖ ‖f‖` (∞-norms, `∇h` by central differences) for
+/// both fields.
+pub(crate) fn two_fold<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    stats: &mut Stats,
+) -> Result<bool, Error>
+where
+    Md: Model<N, S>,
+{
+    let p = filippov_point_checked(model, surface, alpha, beta, t, x, stats)?;
+    let g = gradient(model, surface, t, x, stats).amax();
+    let tangent = |n: f64, f: &State<N>| n.abs() <= 1e-6 * g * f.amax();
+    Ok(tangent(p.na, &p.fa) && tangent(p.nb, &p.fb))
 }
 
 /// The reset of the jump of `mode` on `surface` in `direction`, at `(t, x)`.
@@ -421,9 +456,11 @@ where
             surfaces,
             count,
             modes,
+            branch,
             ..
         } => {
-            let (v, exits) = intersection_eval(model, &surfaces, count, &modes, t, x, stats)?;
+            let (v, exits) =
+                intersection_eval(model, &surfaces, count, &modes, branch, t, x, stats)?;
             Ok((v, Some(StageEnd::Intersection(exits))))
         }
         Motion::Constrained {
@@ -530,8 +567,9 @@ where
             surfaces,
             count,
             modes,
+            branch,
             ..
-        } => Ok(intersection_eval(model, &surfaces, count, &modes, t, x, stats)?.1),
+        } => Ok(intersection_eval(model, &surfaces, count, &modes, branch, t, x, stats)?.1),
         Motion::Filippov {
             surface,
             alpha,

@@ -37,6 +37,10 @@ pub enum Motion<M> {
         /// Index into `modes` of the mode the motion was entered from, whose watch filters
         /// apply to the other surfaces.
         entered: u8,
+        /// Which solution for the weights the motion follows: on two surfaces the root of the
+        /// quadratic in `λ₀`, 0 for `(−b − √Δ)/2a`, 1 for `(−b + √Δ)/2a`, chosen where the
+        /// motion begins and kept while it lasts (0 on three surfaces; see the crate docs).
+        branch: u8,
     },
     /// Sliding after a jump: the field of `mode` would cross the guard `surface` at once and
     /// the reset maps the state to itself, so the state moves with the flow-then-reset limit

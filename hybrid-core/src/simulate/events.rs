@@ -3,15 +3,23 @@
 
 use super::{Engine, Watched};
 use crate::error::{Error, SurfaceRef};
-use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
+use crate::intersection::{
+    corner_side, intersection_point, onto_surfaces, Leave, CORNERS, MAX_SURFACES,
+};
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
-    direction_of, exit_values, filippov_eval, filippov_point_checked, gradient, known_exits,
-    motion_eval, rate, reset, Exits, FilippovEnd, StageEnd,
+    direction_of, exit_values, filippov_eval, gradient, known_exits, motion_eval, motion_velocity,
+    probe_step, rate, reset, two_fold, Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
+
+/// How near its bound (0 or 1) a weight `λⱼ` of sliding on an intersection must be at the
+/// located end of the sliding for the end to be at that face of the square rather than at a
+/// fold of the weights: above the residue the location and the projection leave (of the
+/// order of the tolerance), below the distance at which a fold's weights lie from a face.
+const FACE_BAND: f64 = 1e-3;
 
 /// A step with an event is retried ending this fraction of the step past the event.
 const RETRY_MARGIN: f64 = 1e-3;
@@ -572,8 +580,9 @@ where
     /// Projects a sliding state back onto its surface and says whether the state moved: for
     /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
     /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
-    /// state then keeps its velocity, first-same-as-last); for constrained sliding a Newton
-    /// step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed by the reset (`x ← R(t, x)`),
+    /// state then keeps its velocity, first-same-as-last); on an intersection the orthogonal
+    /// Newton step onto all its surfaces ([`onto_surfaces`], skipped likewise); for
+    /// constrained sliding a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed by the reset (`x ← R(t, x)`),
     /// which puts the state back on the constraint the reset enforces.
     ///
     /// `known`, when given, is the surface value and the Filippov point already evaluated at the
@@ -627,10 +636,7 @@ where
                 Ok(moved)
             }
             Motion::Intersection {
-                surfaces,
-                count,
-                modes,
-                ..
+                surfaces, count, ..
             } => {
                 let k = usize::from(count);
                 let mut moved = false;
@@ -642,10 +648,13 @@ where
                     if h.iter().all(|&v| v == 0.0) {
                         break;
                     }
-                    let (t, x) = (self.t, self.x);
-                    let stats = &mut self.stats;
-                    let c = intersection_point(self.model, &surfaces, count, &modes, t, &x, stats)?;
-                    let Some(dx) = c.correction(&h) else { break };
+                    let mut g = [State::<N>::zeros(); MAX_SURFACES];
+                    for (gj, &s) in g.iter_mut().zip(&surfaces[..k]) {
+                        *gj = gradient(self.model, s, self.t, &self.x, &mut self.stats);
+                    }
+                    let Some(dx) = onto_surfaces(&g[..k], &h) else {
+                        break;
+                    };
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
                     if scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3 {
                         break;
@@ -682,19 +691,35 @@ where
         }
     }
 
-    /// Whether the state, sliding on `surface` between `alpha` and `beta`, is at a two-fold:
-    /// both normal components vanish, `|∇h · f| ≤ 10⁻⁶ ‖∇h‖ ‖f‖` (∞-norms) for both fields.
-    fn at_two_fold(
+    /// Whether the slide `motion`, starting at the current point, moves into side `side` of
+    /// surface `s`: by the sign of its mean rate over the probe step `δ` along it,
+    /// `(h_s(t + δ) − h_s(t))/δ ≈ ψ + δ/2 · dψ/dt` (`ψ = dh_s/dt` along the slide, `dψ/dt` by a
+    /// central difference over `±δ`); `true` where that is negligible (`≤ 10⁻⁶ (1 + ‖v‖∞)² δ`,
+    /// the bound [`Self::contact`] puts on a curvature, times `δ`).
+    ///
+    /// Where an intersection's weight `λⱼ` reaches a face, the face's slide is tangent to
+    /// surface `j` (`ψ = 0` is what `λⱼ = 0` means), and at the located exit `ψ` is the residue
+    /// of the location and the projection, of either sign: there the trend decides. Where the
+    /// weights end at a fold instead, `ψ` itself does.
+    fn slide_moves_to(
         &mut self,
-        surface: usize,
-        alpha: Md::Mode,
-        beta: Md::Mode,
+        motion: Motion<Md::Mode>,
+        s: usize,
+        side: i8,
     ) -> Result<bool, Error> {
+        let m = motion.base_mode();
         let (t, x) = (self.t, self.x);
-        let p = filippov_point_checked(self.model, surface, alpha, beta, t, &x, &mut self.stats)?;
-        let g = gradient(self.model, surface, t, &x, &mut self.stats).amax();
-        let tangent = |n: f64, f: &State<N>| n.abs() <= 1e-6 * g * f.amax();
-        Ok(tangent(p.na, &p.fa) && tangent(p.nb, &p.fb))
+        let v = motion_velocity(self.model, motion, t, &x, &mut self.stats)?;
+        let psi0 = rate(self.model, m, s, t, &x, &v, &mut self.stats)?;
+        let delta = probe_step(&x, &v);
+        let mut psi = [0.0; 2];
+        for (p, dt) in psi.iter_mut().zip([delta, -delta]) {
+            let (t, x) = (t + dt, x + v * dt);
+            let w = motion_velocity(self.model, motion, t, &x, &mut self.stats)?;
+            *p = rate(self.model, m, s, t, &x, &w, &mut self.stats)?;
+        }
+        let mean = psi0 + 0.25 * (psi[0] - psi[1]);
+        Ok(mean.abs() <= 1e-6 * (1.0 + v.amax()).powi(2) * delta || mean * f64::from(side) > 0.0)
     }
 
     /// Ends the sliding motion because exit function `k` reached zero. The caller has
@@ -708,6 +733,7 @@ where
                 count,
                 modes,
                 entered,
+                branch,
             } => {
                 // λⱼ reached 0 (even k) or 1 (odd k): the state leaves surface j to that side
                 // and slides on the others between the modes on that side.
@@ -726,8 +752,43 @@ where
                     let (below, above) = (side << j, side << j | 1 << o);
                     let tol = c.rounding();
                     let presses = c.n[o][below] > tol && c.n[o][above] < -tol;
-                    if c.weights().is_none() || !presses {
-                        let Some(leave) = c.leave() else {
+                    // The weights reached the face when λⱼ is at its bound (to what the
+                    // location and the projection leave of it); otherwise they ceased to exist
+                    // at a fold, where both branches meet and no face is reached.
+                    let bound = f64::from(side as u8);
+                    let at_face = c
+                        .weights(branch)
+                        .is_some_and(|l| (l[j] - bound).abs() <= FACE_BAND);
+                    // The face's slide is tangent to surface j here; it leaves the corner only
+                    // if it moves into side `side` of j after.
+                    let face = Motion::Filippov {
+                        surface: surfaces[o],
+                        alpha: modes[below],
+                        beta: modes[above],
+                        alpha_side: -1,
+                    };
+                    let holds = at_face && presses;
+                    if !holds || !self.slide_moves_to(face, surfaces[j], corner_side(below, j))? {
+                        // At a face, where the other branch of weights lies inside the square,
+                        // the sliding goes on with it (the velocity jumps within Filippov's
+                        // set).
+                        let other = 1 - (branch & 1);
+                        if at_face && c.interior(other) {
+                            self.motion = Motion::Intersection {
+                                surfaces,
+                                count: 2,
+                                modes,
+                                entered,
+                                branch: other,
+                            };
+                            return Ok(());
+                        }
+                        // A face slide that returns to surface j is no way out.
+                        let except = holds.then_some(Leave::Slide {
+                            j: o,
+                            positive: side == 1,
+                        });
+                        let Some(leave) = c.leave(except) else {
                             let reason = "no motion leaving the corner is consistent with the \
                                           fields around it";
                             return Err(self.intersection_sliding(&surfaces[..2], reason));
@@ -756,11 +817,17 @@ where
                     }
                     let mut kept = [0; MAX_SURFACES];
                     kept[..count - 1].copy_from_slice(&rest);
+                    // The face's own solution nearest to the square: its weights there are
+                    // the others of the cube's, which lie in it.
+                    let (t, x, c) = (self.t, self.x, (count - 1) as u8);
+                    let stats = &mut self.stats;
+                    let face = intersection_point(self.model, &kept, c, &next, t, &x, stats)?;
                     Motion::Intersection {
                         surfaces: kept,
-                        count: (count - 1) as u8,
+                        count: c,
                         modes: next,
                         entered: keep(usize::from(entered)) as u8,
+                        branch: face.nearest().map_or(0, |(_, b)| b),
                     }
                 };
                 self.sides[surfaces[j]] = if side == 1 { 1 } else { -1 };
@@ -772,7 +839,15 @@ where
                 beta,
                 alpha_side,
             } => {
-                if self.at_two_fold(surface, alpha, beta)? {
+                if two_fold(
+                    self.model,
+                    surface,
+                    alpha,
+                    beta,
+                    self.t,
+                    &self.x,
+                    &mut self.stats,
+                )? {
                     return Err(Error::TwoFold {
                         surface: SurfaceRef::of(self.model, surface),
                         at: self.here(),

@@ -287,6 +287,7 @@ where
     surfaces: [usize; crate::intersection::MAX_SURFACES],
     count: u8,
     modes: [Md::Mode; crate::intersection::CORNERS],
+    branch: u8,
     stats: &'a mut Stats,
 }
 
@@ -298,7 +299,8 @@ where
 
     fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
         let (model, stats) = (self.model, &mut *self.stats);
-        intersection_eval(model, &self.surfaces, self.count, &self.modes, t, x, stats)
+        let (surfaces, modes) = (&self.surfaces, &self.modes);
+        intersection_eval(model, surfaces, self.count, modes, self.branch, t, x, stats)
     }
 
     /// `N − count`: the motion keeps the state on `count` surfaces.
@@ -595,6 +597,7 @@ where
                     surfaces,
                     count,
                     modes,
+                    branch,
                     ..
                 } => {
                     let mut stage = IntersectionStage {
@@ -602,6 +605,7 @@ where
                         surfaces,
                         count,
                         modes,
+                        branch,
                         stats,
                     };
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;

@@ -157,6 +157,7 @@ where
                 count,
                 modes,
                 entered,
+                ..
             } => {
                 surfaces = s;
                 near = modes;
@@ -214,28 +215,42 @@ where
             &x,
             &mut self.stats,
         )?;
-        if !point.inside() {
+        let Some(branch) = point.inside() else {
             // No sliding on the intersection holds the state: on a corner of two surfaces it
             // leaves in the motion consistent with every field around it.
-            return match (k, point.leave()) {
+            return match (k, point.leave(None)) {
                 (1, Some(leave)) => {
                     self.leave_corner([joined[0], joined[1]], &modes, leave)?;
                     Ok(true)
                 }
                 _ => Ok(false),
             };
-        }
+        };
         let before = self.motion;
         self.motion = Motion::Intersection {
             surfaces: joined,
             count: (k + 1) as u8,
             modes,
             entered: spread(entered, near_positive) as u8,
+            branch,
         };
         self.sides[j] = d.sign() as i8;
         let _ = self.project(None)?;
         self.log(j, EventKind::SlidingStart, before)?;
         Ok(true)
+    }
+
+    /// The side of surface `i` on which mode `m` lives, by its transitions at the current
+    /// point: `−1` where crossing `i` rising switches it to another mode and crossing falling
+    /// does not, `+1` the other way round, `None` otherwise.
+    fn side_of_mode(&self, m: Md::Mode, i: usize) -> Option<i8> {
+        let (t, x) = (self.t, &self.x);
+        let switches = |d: Direction| matches!(self.model.transition(m, i, d, t, x), Transition::Switch(n) if n != m);
+        match (switches(Direction::Rising), switches(Direction::Falling)) {
+            (true, false) => Some(-1),
+            (false, true) => Some(1),
+            _ => None,
+        }
     }
 
     /// Leaves the corner of `surfaces` (in index order; `modes[c]` at corner `c`, bit `j` of
@@ -400,7 +415,10 @@ where
             let beta_pushes_back = self
                 .contact(beta, i)?
                 .is_some_and(|(dir, _)| dir.sign() * s < 0.0);
-            let alpha_pushes_on = p.na * s > 0.0;
+            // `alpha` moves on in `d` at first order, or (its normal component rounding, at a
+            // tangency) at the order `settle` found it reaching the surface.
+            let alpha_pushes_on =
+                p.na * s > 0.0 || self.contact(alpha, i)?.is_some_and(|(dir, _)| dir == d);
             if beta_pushes_back && alpha_pushes_on {
                 self.motion = Motion::Filippov {
                     surface: i,
@@ -745,11 +763,19 @@ where
                 i += 1;
                 continue;
             }
+            // Watched both ways (a region surface), the side is the mode's own where its
+            // transitions tell it (the sign of `h` on the surface is rounding, and a field
+            // tangent to it does not move the state off), else the sign of `h`, else the side
+            // recorded.
             let pre_crossing_side = match watch {
                 Watch::Rising => -1,
                 Watch::Falling => 1,
-                _ if hv < 0.0 => -1,
-                _ => 1,
+                _ => match self.side_of_mode(m, i) {
+                    Some(side) => side,
+                    None if hv < 0.0 => -1,
+                    None if hv == 0.0 && self.sides[i] != 0 => self.sides[i],
+                    None => 1,
+                },
             };
             if self.opt.sliding == SlidingMethod::Off {
                 // The naive simulation decides at the end of the next step; exactly on the
