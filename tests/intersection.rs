@@ -585,33 +585,35 @@ fn the_seed_algorithm_sees_other_surfaces_while_sliding() {
 
 hybrid::model! {
     /// A bead held on a ring `x² + y² = 1` in the plane `z = 0` by two relays, and turning
-    /// about the axis at the rate `w` in every region.
+    /// about the axis at the rate `wi` inside the ring and `wo` outside.
     model Ring {
-        param w: f64 = 3.0;
+        param wi: f64 = 3.0;
+        param wo: f64 = 2.0;
         param k: f64 = 1.0;
         state x, y, z;
         surface ring = x * x + y * y - 1.0;
         surface plane = z;
         mode InBelow where ring < 0, plane < 0 {
-            d(x) = -w * y + k * x; d(y) = w * x + k * y; d(z) = k;
+            d(x) = -wi * y + k * x; d(y) = wi * x + k * y; d(z) = k;
         }
         mode OutBelow where ring > 0, plane < 0 {
-            d(x) = -w * y - k * x; d(y) = w * x - k * y; d(z) = k;
+            d(x) = -wo * y - k * x; d(y) = wo * x - k * y; d(z) = k;
         }
         mode InAbove where ring < 0, plane > 0 {
-            d(x) = -w * y + k * x; d(y) = w * x + k * y; d(z) = -k;
+            d(x) = -wi * y + k * x; d(y) = wi * x + k * y; d(z) = -k;
         }
         mode OutAbove where ring > 0, plane > 0 {
-            d(x) = -w * y - k * x; d(y) = w * x - k * y; d(z) = -k;
+            d(x) = -wo * y - k * x; d(y) = wo * x - k * y; d(z) = -k;
         }
     }
 }
 
 /// From `(2, 0, ½)` the bead falls to the plane (`z = ½ − t`, at `t = ½`), slides on it
-/// inwards (`r = 2e⁻ᵗ`, the ring at `t = ln 2`) and then on the ring's intersection with the
-/// plane, where both relays hold (`λ = (½, ½)`) and only the turning is left. The angle is
-/// `w t` throughout, so after ten turns the bead is at `(cos 20w, sin 20w, 0)`: a projection
-/// onto the curved intersection that moved the state along it would show as a phase error.
+/// inwards (`r = 2e⁻ᵗ`, the ring at `t = ln 2`), turning at `wo`, and then on the ring's
+/// intersection with the plane, where both relays hold (`λ = (½, ½)`) and the turning is the
+/// mean `(wi + wo)/2`. So at `t = 20` the angle is `wo ln 2 + (wi + wo)/2 (20 − ln 2)`: the
+/// sliding on a curved intersection, its weights and its projection keep the phase over ten
+/// turns.
 #[test]
 fn a_bead_held_on_a_ring_by_two_relays_keeps_its_phase() {
     let ring = Ring::default();
@@ -623,12 +625,13 @@ fn a_bead_held_on_a_ring_by_two_relays_keeps_its_phase() {
         .map(|e| (e.kind, e.surface, e.t))
         .collect();
     assert_eq!(starts.len(), 2, "{starts:?}");
-    assert!((starts[0].2 - 0.5).abs() < 1e-9 && (starts[1].2 - 2f64.ln()).abs() < 1e-9);
+    let ln2 = 2f64.ln();
+    assert!((starts[0].2 - 0.5).abs() < 1e-9 && (starts[1].2 - ln2).abs() < 1e-9);
     assert!(matches!(
         traj.last.motion,
         Motion::Intersection { count: 2, .. }
     ));
-    let phase = 20.0 * ring.w;
+    let phase = ring.wo * ln2 + 0.5 * (ring.wi + ring.wo) * (20.0 - ln2);
     let expected = State::<3>::new(phase.cos(), phase.sin(), 0.0);
     assert!(
         (traj.last.x - expected).amax() < 1e-7,

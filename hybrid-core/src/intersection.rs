@@ -236,8 +236,9 @@ impl<const N: usize> Corner<N> {
     /// On two surfaces the tangency conditions have up to two solutions, one per root of the
     /// quadratic in `λ₀`: `branch` 0 takes `(−b − √Δ)/2a`, 1 takes `(−b + √Δ)/2a`. Where both
     /// lie in the square the sliding vector is not unique; a motion keeps the branch it
-    /// entered on, so that its velocity is continuous and it ends where that branch leaves the
-    /// square (or ceases to exist at a fold), never by jumping to the other one. On three
+    /// entered on, so that its velocity is continuous, up to where that branch leaves the
+    /// square (or ceases to exist at a fold). There it ends, or, at a face the motion cannot
+    /// leave by, goes on with the other branch where that lies inside the square. On three
     /// surfaces `branch` is not used.
     pub fn weights(&self, branch: u8) -> Option<Weights> {
         match self.k {
@@ -279,7 +280,7 @@ impl<const N: usize> Corner<N> {
     /// the end of the sliding still see a field of Filippov's set; past a fold, where the
     /// branch has ceased to exist, the weights at the vertex of the quadratic), and
     /// `[λ₀, 1 − λ₀, λ₁, 1 − λ₁, …]`, all positive while the sliding lasts (`+∞` past the `k`
-    /// surfaces; `−1` each when there is no solution at all).
+    /// surfaces; `−1` each when there is no solution on `branch`).
     pub fn solve(&self, branch: u8) -> (State<N>, Exits) {
         let weights = self.weights(branch);
         let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
@@ -302,8 +303,9 @@ impl<const N: usize> Corner<N> {
 
 /// The Newton correction `δx` that puts a state with surface values `h` back on all `k`
 /// surfaces to first order, orthogonally: the least-norm solution of `G δx = −h`, the rows of
-/// `G` the gradients `∇hⱼ`, `δx = Gᵀ μ` with `G Gᵀ μ = −h`. `None` when the gradients are
-/// linearly dependent (or not finite).
+/// `G` the gradients `∇hⱼ`, `δx = Gᵀ μ` with `G Gᵀ μ = −h`. `None` when `G Gᵀ` is exactly
+/// singular (or not finite); nearly dependent gradients give a large correction, which the
+/// caller's threshold then sees.
 ///
 /// Orthogonal rather than within Filippov's set (along `∂v/∂λᵢ`, `∂g/∂λ μ = −h`): that one has
 /// a tangential part of order `|h| / |det ∂g/∂λ|`, unbounded where `∂g/∂λ` becomes singular,

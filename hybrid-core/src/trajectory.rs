@@ -39,7 +39,8 @@ pub enum Motion<M> {
         entered: u8,
         /// Which solution for the weights the motion follows: on two surfaces the root of the
         /// quadratic in `λ₀`, 0 for `(−b − √Δ)/2a`, 1 for `(−b + √Δ)/2a`, chosen where the
-        /// motion begins and kept while it lasts (0 on three surfaces; see the crate docs).
+        /// motion begins and kept up to where it leaves the square (0 on three surfaces; see
+        /// the crate docs).
         branch: u8,
     },
     /// Sliding after a jump: the field of `mode` would cross the guard `surface` at once and

@@ -16,9 +16,10 @@ use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
 
 /// How near its bound (0 or 1) a weight `λⱼ` of sliding on an intersection must be at the
-/// located end of the sliding for the end to be at that face of the square rather than at a
-/// fold of the weights: above the residue the location and the projection leave (of the
-/// order of the tolerance), below the distance at which a fold's weights lie from a face.
+/// located end of the sliding for the end to count as reaching that face of the square rather
+/// than a fold of the weights (and how far apart two branches must be to count as distinct).
+/// A heuristic: above the residue the location and the projection leave (of the order of the
+/// tolerance); a fold within it of a face is taken as the face.
 const FACE_BAND: f64 = 1e-3;
 
 /// A step with an event is retried ending this fraction of the step past the event.
@@ -582,8 +583,9 @@ where
     /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
     /// state then keeps its velocity, first-same-as-last); on an intersection the orthogonal
     /// Newton step onto all its surfaces ([`onto_surfaces`], skipped likewise); for
-    /// constrained sliding a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed by the reset (`x ← R(t, x)`),
-    /// which puts the state back on the constraint the reset enforces.
+    /// constrained sliding a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed
+    /// by the reset (`x ← R(t, x)`), which puts the state back on the constraint the reset
+    /// enforces.
     ///
     /// `known`, when given, is the surface value and the Filippov point already evaluated at the
     /// current state. The Newton step converges quadratically, so a second one is taken only if
@@ -714,9 +716,15 @@ where
         let delta = probe_step(&x, &v);
         let mut psi = [0.0; 2];
         for (p, dt) in psi.iter_mut().zip([delta, -delta]) {
+            // The probe points are off the trajectory: where the model fails there, the
+            // first-order sign decides.
             let (t, x) = (t + dt, x + v * dt);
-            let w = motion_velocity(self.model, motion, t, &x, &mut self.stats)?;
-            *p = rate(self.model, m, s, t, &x, &w, &mut self.stats)?;
+            let probe = motion_velocity(self.model, motion, t, &x, &mut self.stats)
+                .and_then(|w| rate(self.model, m, s, t, &x, &w, &mut self.stats));
+            match probe {
+                Ok(r) => *p = r,
+                Err(_) => return Ok(psi0 * f64::from(side) > 0.0),
+            }
         }
         let mean = psi0 + 0.25 * (psi[0] - psi[1]);
         Ok(mean.abs() <= 1e-6 * (1.0 + v.amax()).powi(2) * delta || mean * f64::from(side) > 0.0)
@@ -769,11 +777,16 @@ where
                     };
                     let holds = at_face && presses;
                     if !holds || !self.slide_moves_to(face, surfaces[j], corner_side(below, j))? {
-                        // At a face, where the other branch of weights lies inside the square,
-                        // the sliding goes on with it (the velocity jumps within Filippov's
-                        // set).
+                        // At a face, where the other branch of weights lies inside the square
+                        // and apart from this one (not at a fold where both meet), the sliding
+                        // goes on with it: its velocity jumps within Filippov's set, logged as
+                        // sliding on surface j starting again.
                         let other = 1 - (branch & 1);
-                        if at_face && c.interior(other) {
+                        let apart = match (c.weights(branch), c.weights(other)) {
+                            (Some(a), Some(b)) => (a[0] - b[0]).abs().max((a[1] - b[1]).abs()),
+                            _ => 0.0,
+                        };
+                        if at_face && c.interior(other) && apart > FACE_BAND {
                             self.motion = Motion::Intersection {
                                 surfaces,
                                 count: 2,
@@ -781,7 +794,7 @@ where
                                 entered,
                                 branch: other,
                             };
-                            return Ok(());
+                            return self.log(surfaces[j], EventKind::SlidingStart, before);
                         }
                         // A face slide that returns to surface j is no way out.
                         let except = holds.then_some(Leave::Slide {
@@ -817,17 +830,31 @@ where
                     }
                     let mut kept = [0; MAX_SURFACES];
                     kept[..count - 1].copy_from_slice(&rest);
-                    // The face's own solution nearest to the square: its weights there are
-                    // the others of the cube's, which lie in it.
+                    // The face's branch is the one that continues the cube's weights without
+                    // λⱼ (where the cube has none, the one nearest to the square).
                     let (t, x, c) = (self.t, self.x, (count - 1) as u8);
-                    let stats = &mut self.stats;
-                    let face = intersection_point(self.model, &kept, c, &next, t, &x, stats)?;
+                    let m = self.model;
+                    let cube = intersection_point(m, &surfaces, 3, &modes, t, &x, &mut self.stats)?
+                        .weights(0);
+                    let face = intersection_point(m, &kept, c, &next, t, &x, &mut self.stats)?;
+                    let branch = match cube {
+                        Some(l) => {
+                            let rest: Vec<f64> = (0..3).filter(|&i| i != j).map(|i| l[i]).collect();
+                            let off = |b: u8| {
+                                face.weights(b).map_or(f64::INFINITY, |f| {
+                                    (f[0] - rest[0]).abs().max((f[1] - rest[1]).abs())
+                                })
+                            };
+                            u8::from(off(1) < off(0))
+                        }
+                        None => face.nearest().map_or(0, |(_, b)| b),
+                    };
                     Motion::Intersection {
                         surfaces: kept,
                         count: c,
                         modes: next,
                         entered: keep(usize::from(entered)) as u8,
-                        branch: face.nearest().map_or(0, |(_, b)| b),
+                        branch,
                     }
                 };
                 self.sides[surfaces[j]] = if side == 1 { 1 } else { -1 };

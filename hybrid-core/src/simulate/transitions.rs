@@ -415,8 +415,8 @@ where
             let beta_pushes_back = self
                 .contact(beta, i)?
                 .is_some_and(|(dir, _)| dir.sign() * s < 0.0);
-            // `alpha` moves on in `d` at first order, or (its normal component rounding, at a
-            // tangency) at the order `settle` found it reaching the surface.
+            // `alpha` moves on in `d`: by the sign of its normal component, or else as
+            // `contact` finds it (at a tangency, where that sign is rounding, by its curvature).
             let alpha_pushes_on =
                 p.na * s > 0.0 || self.contact(alpha, i)?.is_some_and(|(dir, _)| dir == d);
             if beta_pushes_back && alpha_pushes_on {
