@@ -14,9 +14,10 @@
 //! tangential exit from the intersection that the projection moved along it, face slides that
 //! turn back into the corner, two solutions for the weights in the square, and a flow exactly
 //! along a plane that lost its side, a slide re-entered at a tangency, a velocity `0/0` at a
-//! two-fold, and repeated exits at a fold of the weights; each has its own test below. Two are
-//! `#[ignore]`d and open: repeated fold exits (about one case in 400 000) and a tangential
-//! exit next to a two-fold (about one in 60 000). The 700-case properties run from a fixed seed.
+//! two-fold, a grazing next to a two-fold taken for a repelling surface, and repeated exits at
+//! a fold of the weights; each has its own test below. The last is `#[ignore]`d and open (about
+//! one case in 400 000, and some cycles of exits and re-entries like it). The 700-case
+//! properties run from a fixed seed.
 
 use hybrid::nalgebra::SVector;
 use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
@@ -1440,15 +1441,14 @@ fn a_sliding_velocity_that_is_zero_over_zero_is_a_two_fold() {
     );
 }
 
-/// Open: a slide on `x = c₀` ends where Q0's normal component vanishes, next to a two-fold
-/// (Q1's normal component is `9e-6`, above the engine's `10⁻⁶ ‖f‖` threshold). The step after
-/// the exit finds Q0 crossing the plane at its start, `region()` calls it "repelling" and takes
-/// Q1, whose field crosses back: the two alternate at one instant until the event limit. In
-/// `region()`, "β pushes back and α does not push on" is not a repelling surface (α moves back
-/// into its own region, or is flat); what it should be without a zero-length loop is open.
-/// About one case in 60 000 of the 3-D affine property.
+/// A slide on `x = c₀` ends where Q0's normal component vanishes, next to a two-fold (Q1's
+/// normal component is `9e-6`, above the engine's `10⁻⁶ ‖f‖` threshold). Q0 grazes the plane
+/// and crosses it again within the event tolerance (its rate `−3e-13`, its curvature pushing
+/// on), so the next step finds the crossing at its start, where Q0's normal component still
+/// points back. Q1 pushes back: a slide, not the "repelling" surface it was taken for, which
+/// alternated with Q1 crossing back at one instant until the event limit. Both versions end
+/// at the two-fold or complete.
 #[test]
-#[ignore = "open: a tangential exit next to a two-fold alternates with a repelling crossing"]
 fn a_tangential_exit_next_to_a_two_fold_does_not_alternate() {
     let m = Affine::<3> {
         c0: -0.011461448631181426,

@@ -7,9 +7,7 @@ use crate::error::{ChainLink, Error, SurfaceRef};
 use crate::intersection::{corner_point, corner_side, Leave, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
-use crate::sliding::{
-    at, exit_values, filippov_point_checked, flow, mode_field, motion_velocity, probe_step, rate,
-};
+use crate::sliding::{at, exit_values, flow, mode_field, motion_velocity, probe_step, rate};
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{Event, EventKind, Motion, Termination};
 
@@ -409,17 +407,15 @@ where
             return Ok(());
         }
         if self.opt.sliding != SlidingMethod::Off {
-            let (t, x) = (self.t, self.x);
-            let p = filippov_point_checked(self.model, i, alpha, beta, t, &x, &mut self.stats)?;
             let s = d.sign();
             let beta_pushes_back = self
                 .contact(beta, i)?
                 .is_some_and(|(dir, _)| dir.sign() * s < 0.0);
-            // `alpha` moves on in `d`: by the sign of its normal component, or else as
-            // `contact` finds it (at a tangency, where that sign is rounding, by its curvature).
-            let alpha_pushes_on =
-                p.na * s > 0.0 || self.contact(alpha, i)?.is_some_and(|(dir, _)| dir == d);
-            if beta_pushes_back && alpha_pushes_on {
+            // `alpha` reached the surface moving in `d`: `settle` found it so (`contact`), or
+            // the step saw it cross. Where its normal component points back (a rounding of a
+            // grazing: it crosses within the event tolerance, as the step saw), `beta` pushing
+            // back still makes it a slide, which ends at once if `alpha` does turn back.
+            if beta_pushes_back {
                 self.motion = Motion::Filippov {
                     surface: i,
                     alpha,
@@ -428,15 +424,6 @@ where
                 };
                 let _ = self.project(None)?;
                 return self.log(i, EventKind::SlidingStart, before);
-            }
-            if beta_pushes_back {
-                // Both fields point away from the surface into their own regions: repelling.
-                // The state is on the surface; by convention the mode on the positive side
-                // (h > 0) is taken.
-                let positive = if s > 0.0 { beta } else { alpha };
-                self.motion = Motion::Mode(positive);
-                self.sides[i] = 1;
-                return self.log(i, EventKind::Repelling, before);
             }
         }
         self.motion = Motion::Mode(beta);
