@@ -16,8 +16,8 @@
 //! along a plane that lost its side, a slide re-entered at a tangency, a velocity `0/0` at a
 //! two-fold, a grazing next to a two-fold taken for a repelling surface, and repeated exits at
 //! a fold of the weights; each has its own test below. The last is `#[ignore]`d and open (about
-//! one case in 400 000, and some cycles of exits and re-entries like it). The 700-case
-//! properties run from a fixed seed.
+//! one case in 400 000, and some cycles of exits and re-entries like it), and so is a spurious
+//! repelling-and-back pair after a corner exit. The 700-case properties run from a fixed seed.
 
 use hybrid::nalgebra::SVector;
 use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
@@ -1523,6 +1523,90 @@ fn a_tangential_exit_next_to_a_two_fold_does_not_alternate() {
         quad_of_3d,
         x0,
         10f64.powf(-6.455579500320164),
+    )
+    .unwrap();
+}
+
+/// Open: sliding on the intersection ends (t ≈ 3.0884) in Q0, and `5e-11` later the
+/// hand-written version logs a repelling surface into Q1 and a crossing back, from `settle`'s
+/// `repels()`, while the macro version logs nothing more: the pair is a tangency's rounding
+/// (also on 8677a9f). Found by the 20 000-case runs on 2026-12-17.
+#[test]
+#[ignore = "open: a spurious repelling-and-back pair just after a corner exit"]
+fn a_corner_exit_logs_no_spurious_repelling_pair() {
+    let m = Affine::<3> {
+        c0: 0.3351674944278068,
+        c1: 0.6256569167886664,
+        b: [
+            [1.2444931949126103, 1.5566537629016517, 1.8803505199302193],
+            [-0.8744172189002682, -0.3831894921104877, 0.8831980014883333],
+            [
+                0.9004818937812075,
+                -1.3788697449373262,
+                -0.36611339687917016,
+            ],
+            [
+                -0.5304167445380983,
+                -1.7685581474107013,
+                0.08913503860222306,
+            ],
+        ],
+        a: [
+            [
+                [
+                    -0.06540840699662182,
+                    0.39942109413221083,
+                    -0.936225180371117,
+                ],
+                [
+                    -0.08448546001466475,
+                    -0.9428232141421384,
+                    -0.6066923567051441,
+                ],
+                [
+                    0.0029417896291598837,
+                    0.4334003831480642,
+                    0.9488697879001748,
+                ],
+            ],
+            [
+                [
+                    -0.0042597488746139904,
+                    -0.04777150741806037,
+                    0.6384053813795448,
+                ],
+                [
+                    0.41356997520989247,
+                    0.20134402497523723,
+                    0.43292477415347697,
+                ],
+                [0.3163147059184946, -0.940006876573441, -0.8028402084489273],
+            ],
+            [
+                [0.611205775854724, -0.8550947462992076, -0.45901789015167865],
+                [0.5998971546231745, -0.28760831260852177, 0.2076637671941797],
+                [-0.30278424981176216, 0.7060246175919743, 0.9164072272133664],
+            ],
+            [
+                [
+                    0.5779037387443017,
+                    -0.05484805308103831,
+                    -0.7761089811313772,
+                ],
+                [-0.34564935356821824, 0.9309350858065538, 0.544573017631417],
+                [0.40695152369546794, 0.7960422722798666, -0.6674528222442563],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(0.07766447798244519, 2.927183572302404, -0.958603956924377);
+    let mode_of = |q: Quad| Planes3d::MODES[usize::from(q.0)];
+    run_case(
+        &m,
+        &planes3d(&m),
+        mode_of,
+        quad_of_3d,
+        x0,
+        10f64.powf(-7.67073584336984),
     )
     .unwrap();
 }
