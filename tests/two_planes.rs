@@ -495,9 +495,13 @@ fn two_d(m: Affine<2>, x0: State<2>, tol_exp: f64) -> Result<(), TestCaseError> 
 }
 
 fn three_d(m: Affine<3>, x0: State<3>, tol_exp: f64) -> Result<(), TestCaseError> {
-    let mm = planes3d(&m);
+    agree_3d(&m, x0, 10f64.powf(-tol_exp))
+}
+
+/// [`run_case`] for a 3-D system and its `model!` version, at tolerance `tol`.
+fn agree_3d(m: &Affine<3>, x0: State<3>, tol: f64) -> Result<(), TestCaseError> {
     let mode_of = |q: Quad| Planes3d::MODES[usize::from(q.0)];
-    run_case(&m, &mm, mode_of, quad_of_3d, x0, 10f64.powf(-tol_exp))
+    run_case(m, &planes3d(m), mode_of, quad_of_3d, x0, tol)
 }
 
 proptest! {
@@ -896,8 +900,7 @@ fn slide_rate<const N: usize>(f_minus: &State<N>, f_plus: &State<N>, j: usize) -
 /// Both versions from `x0` at tolerance `tol` (as the property runs them), and the
 /// hand-written trajectory.
 fn both_3d(m: &Affine<3>, x0: State<3>, tol: f64) -> Trajectory<Quad, 3> {
-    let mode_of = |q: Quad| Planes3d::MODES[usize::from(q.0)];
-    run_case(m, &planes3d(m), mode_of, quad_of_3d, x0, tol).unwrap();
+    agree_3d(m, x0, tol).unwrap();
     let opts = Options {
         rtol: tol,
         atol: tol,
@@ -1515,16 +1518,7 @@ fn a_tangential_exit_next_to_a_two_fold_does_not_alternate() {
         ],
     };
     let x0 = State::<3>::new(0.0, 1.1946715681763738, -2.9525960235778372);
-    let mode_of = |q: Quad| Planes3d::MODES[usize::from(q.0)];
-    run_case(
-        &m,
-        &planes3d(&m),
-        mode_of,
-        quad_of_3d,
-        x0,
-        10f64.powf(-6.455579500320164),
-    )
-    .unwrap();
+    agree_3d(&m, x0, 10f64.powf(-6.455579500320164)).unwrap();
 }
 
 /// Open: sliding on the intersection ends (t ≈ 3.0884) in Q0, and `5e-11` later the
@@ -1599,14 +1593,5 @@ fn a_corner_exit_logs_no_spurious_repelling_pair() {
         ],
     };
     let x0 = State::<3>::new(0.07766447798244519, 2.927183572302404, -0.958603956924377);
-    let mode_of = |q: Quad| Planes3d::MODES[usize::from(q.0)];
-    run_case(
-        &m,
-        &planes3d(&m),
-        mode_of,
-        quad_of_3d,
-        x0,
-        10f64.powf(-7.67073584336984),
-    )
-    .unwrap();
+    agree_3d(&m, x0, 10f64.powf(-7.67073584336984)).unwrap();
 }

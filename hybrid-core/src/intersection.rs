@@ -177,8 +177,12 @@ impl<const N: usize> Corner<N> {
     /// ([`quadratic_roots`]).
     fn bilinear_weights(&self) -> [Option<Weights>; 2] {
         let [qa, qb, qc] = self.quadratic();
-        quadratic_roots(qa, qb, qc)
-            .map(|root| root.and_then(|l0| self.second(l0).map(|l1| [l0, l1, 0.0])))
+        quadratic_roots(qa, qb, qc).map(|root| root.and_then(|l0| self.completed(l0)))
+    }
+
+    /// The weights `[λ₀, λ₁]` from `λ₀` ([`Self::second`]).
+    fn completed(&self, l0: f64) -> Option<Weights> {
+        self.second(l0).map(|l1| [l0, l1, 0.0])
     }
 
     /// The coefficients `[a, b, c]` of the quadratic `A D − B C = a λ₀² + b λ₀ + c` (two
@@ -205,8 +209,7 @@ impl<const N: usize> Corner<N> {
         if qa.abs() <= 1e-12 * qa.abs().max(qb.abs()).max(qc.abs()) {
             return None;
         }
-        let l0 = -qb / (2.0 * qa);
-        self.second(l0).map(|l1| [l0, l1, 0.0])
+        self.completed(-qb / (2.0 * qa))
     }
 
     /// Three surfaces: Newton's method on `g(λ) = 0` from the centre of the cube, accepted when
@@ -242,7 +245,11 @@ impl<const N: usize> Corner<N> {
     /// surfaces `branch` is not used.
     pub fn weights(&self, branch: u8) -> Option<Weights> {
         match self.k {
-            2 => self.bilinear_weights()[usize::from(branch & 1)],
+            2 => {
+                let [qa, qb, qc] = self.quadratic();
+                quadratic_roots(qa, qb, qc)[usize::from(branch & 1)]
+                    .and_then(|l0| self.completed(l0))
+            }
             _ => self.newton_weights(),
         }
     }
@@ -266,13 +273,6 @@ impl<const N: usize> Corner<N> {
         self.nearest()
             .filter(|(l, _)| outside(l, self.k) <= 1e-9)
             .map(|(_, b)| b)
-    }
-
-    /// Whether the solution on `branch` exists and lies inside the unit cube, `1e-9` or more
-    /// from its faces (where no exit function is about to fire).
-    pub fn interior(&self, branch: u8) -> bool {
-        self.weights(branch)
-            .is_some_and(|l| l[..self.k].iter().all(|v| (1e-9..=1.0 - 1e-9).contains(v)))
     }
 
     /// The sliding velocity and the exit functions, from the solution on `branch`:
@@ -402,6 +402,12 @@ impl<const N: usize> Corner<N> {
             .find(|&c| (0..2).all(|j| n[j][c] * sign(c, j) > tol))
             .map(Leave::Mode)
     }
+}
+
+/// Whether the first `k` weights lie inside the unit cube, `1e-9` or more from its faces (where
+/// no exit function is about to fire).
+pub(crate) fn interior(l: &Weights, k: usize) -> bool {
+    l[..k].iter().all(|v| (1e-9..=1.0 - 1e-9).contains(v))
 }
 
 /// How far the first `k` weights lie outside the unit cube (0 inside).

@@ -4,7 +4,7 @@
 use super::{Engine, Watched};
 use crate::error::{Error, SurfaceRef};
 use crate::intersection::{
-    corner_side, intersection_point, onto_surfaces, Leave, CORNERS, MAX_SURFACES,
+    corner_side, interior, intersection_point, onto_surfaces, Leave, CORNERS, MAX_SURFACES,
 };
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
@@ -764,9 +764,8 @@ where
                     // location and the projection leave of it); otherwise they ceased to exist
                     // at a fold, where both branches meet and no face is reached.
                     let bound = f64::from(side as u8);
-                    let at_face = c
-                        .weights(branch)
-                        .is_some_and(|l| (l[j] - bound).abs() <= FACE_BAND);
+                    let (other, mine) = (1 - (branch & 1), c.weights(branch));
+                    let at_face = mine.is_some_and(|l| (l[j] - bound).abs() <= FACE_BAND);
                     // The face's slide is tangent to surface j here; it leaves the corner only
                     // if it moves into side `side` of j after.
                     let face = Motion::Filippov {
@@ -781,12 +780,14 @@ where
                         // and apart from this one (not at a fold where both meet), the sliding
                         // goes on with it: its velocity jumps within Filippov's set, logged as
                         // sliding on surface j starting again.
-                        let other = 1 - (branch & 1);
-                        let apart = match (c.weights(branch), c.weights(other)) {
-                            (Some(a), Some(b)) => (a[0] - b[0]).abs().max((a[1] - b[1]).abs()),
-                            _ => 0.0,
+                        let goes_on = match (mine, c.weights(other)) {
+                            (Some(a), Some(b)) => {
+                                let apart = (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
+                                at_face && interior(&b, 2) && apart > FACE_BAND
+                            }
+                            _ => false,
                         };
-                        if at_face && c.interior(other) && apart > FACE_BAND {
+                        if goes_on {
                             self.motion = Motion::Intersection {
                                 surfaces,
                                 count: 2,
@@ -839,7 +840,7 @@ where
                     let face = intersection_point(m, &kept, c, &next, t, &x, &mut self.stats)?;
                     let branch = match cube {
                         Some(l) => {
-                            let rest: Vec<f64> = (0..3).filter(|&i| i != j).map(|i| l[i]).collect();
+                            let rest = [l[usize::from(j == 0)], l[if j == 2 { 1 } else { 2 }]];
                             let off = |b: u8| {
                                 face.weights(b).map_or(f64::INFINITY, |f| {
                                     (f[0] - rest[0]).abs().max((f[1] - rest[1]).abs())

@@ -238,6 +238,24 @@ where
         Ok(true)
     }
 
+    /// The side of watched surface `i` (value `hv`) for mode `m` whose field is tangent to it
+    /// at the current point: the side before a crossing it watches for; watched both ways (a
+    /// region surface), the mode's own where its transitions tell it (the sign of `h` on the
+    /// surface is rounding, and a tangent field does not move the state off), else the sign
+    /// of `h`, else the side recorded.
+    fn tangent_side(&self, m: Md::Mode, i: usize, watch: Watch, hv: f64) -> i8 {
+        match watch {
+            Watch::Rising => -1,
+            Watch::Falling => 1,
+            _ => match self.side_of_mode(m, i) {
+                Some(side) => side,
+                None if hv < 0.0 => -1,
+                None if hv == 0.0 && self.sides[i] != 0 => self.sides[i],
+                None => 1,
+            },
+        }
+    }
+
     /// The side of surface `i` on which mode `m` lives, by its transitions at the current
     /// point: `−1` where crossing `i` rising switches it to another mode and crossing falling
     /// does not, `+1` the other way round, `None` otherwise.
@@ -750,20 +768,6 @@ where
                 i += 1;
                 continue;
             }
-            // Watched both ways (a region surface), the side is the mode's own where its
-            // transitions tell it (the sign of `h` on the surface is rounding, and a field
-            // tangent to it does not move the state off), else the sign of `h`, else the side
-            // recorded.
-            let pre_crossing_side = match watch {
-                Watch::Rising => -1,
-                Watch::Falling => 1,
-                _ => match self.side_of_mode(m, i) {
-                    Some(side) => side,
-                    None if hv < 0.0 => -1,
-                    None if hv == 0.0 && self.sides[i] != 0 => self.sides[i],
-                    None => 1,
-                },
-            };
             if self.opt.sliding == SlidingMethod::Off {
                 // The naive simulation decides at the end of the next step; exactly on the
                 // surface, the state is before the crossing the field is heading for.
@@ -774,7 +778,7 @@ where
                         // Already past the surface in `d` (the crossing just handled), or not.
                         Some((d, _)) if self.sides[i] == d.sign() as i8 => self.sides[i],
                         Some((d, _)) => -d.sign() as i8,
-                        None => pre_crossing_side,
+                        None => self.tangent_side(m, i, watch, hv),
                     }
                 };
                 i += 1;
@@ -783,7 +787,7 @@ where
             // The direction the field moves h in: by its rate, or at a tangency by its
             // curvature (a contact of second order).
             let Some((d, _)) = self.contact(m, i)? else {
-                self.sides[i] = pre_crossing_side;
+                self.sides[i] = self.tangent_side(m, i, watch, hv);
                 i += 1;
                 continue;
             };
