@@ -1253,14 +1253,19 @@ fn a_flow_along_a_plane_keeps_the_side_of_its_mode() {
     check_sides(&m, &hand, |q| q).unwrap();
 }
 
+/// The times of a trajectory's events.
+fn event_times<M, const N: usize>(traj: &Trajectory<M, N>) -> Vec<f64> {
+    traj.events.iter().map(|e| e.t).collect()
+}
+
 /// Open: sliding on the intersection ends at a fold of its weights again and again (slide on
 /// `y = c₁`, back onto `x = c₀`, the intersection, the fold; about twenty cycles of 0.05). Each
 /// cycle leaves from the same point, but the velocity has a square-root singularity in its
 /// derivative at the fold, the steps' error estimates miss it, and at `tol = 1e-6` the macro
-/// and hand-written versions part by up to `7e-4` in event time (`1e-5` at `1e-7`, `8e-7` at
-/// `1e-9`), beyond the `100 tol` the property allows. Each is that far from a run at `1e-12`
-/// (`6.6e-4`, `5.4e-4`): the accuracy is lost at the folds. One case in about 400 000 of the
-/// 3-D affine property.
+/// and hand-written versions part by up to `7.4e-4` in event time, beyond the `100 tol` the
+/// property allows, and each is about that far from a run at `1e-12`: the accuracy is lost at
+/// the folds (`--nocapture` prints the figures at five tolerances, BENCHMARKS.md). One case in
+/// about 400 000 of the 3-D affine property.
 #[test]
 #[ignore = "open: repeated exits at a fold of the intersection's weights lose the tolerance"]
 fn repeated_fold_exits_keep_the_versions_within_a_hundred_tolerances() {
@@ -1313,6 +1318,37 @@ fn repeated_fold_exits_keep_the_versions_within_a_hundred_tolerances() {
         ],
     };
     let x0 = State::<3>::new(0.0, -0.5387965167316813, -2.1240840978840536);
+    // The figures in BENCHMARKS.md (seventh session): event times of each version against a
+    // run at 1e-12, and between the versions (`--nocapture`).
+    let q0 = quadrant(&m, &x0).unwrap();
+    let times = |tol: f64, hand: bool| -> Vec<f64> {
+        let opts = Options {
+            rtol: tol,
+            atol: tol,
+            ..Options::default()
+        };
+        if hand {
+            event_times(&simulate(&m, q0, 0.0, x0, 4.0, &opts).unwrap())
+        } else {
+            let mode = Planes3d::MODES[usize::from(q0.0)];
+            event_times(&simulate(&planes3d(&m), mode, 0.0, x0, 4.0, &opts).unwrap())
+        }
+    };
+    let apart = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |d, (x, y)| d.max((x - y).abs()))
+    };
+    let reference = times(1e-12, true);
+    for tol in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10] {
+        let (hand, mac) = (times(tol, true), times(tol, false));
+        println!(
+            "tol {tol:e}: hand {:.1e}, macro {:.1e} from the reference; versions {:.1e} apart",
+            apart(&hand, &reference),
+            apart(&mac, &reference),
+            apart(&hand, &mac)
+        );
+    }
     both_3d(&m, x0, 1e-6);
 }
 
