@@ -16,8 +16,9 @@
 //! along a plane that lost its side, a slide re-entered at a tangency, a velocity `0/0` at a
 //! two-fold, a grazing next to a two-fold taken for a repelling surface, and repeated exits at
 //! a fold of the weights; each has its own test below. The last is `#[ignore]`d and open (about
-//! one case in 400 000, and some cycles of exits and re-entries like it), and so is a spurious
-//! repelling-and-back pair after a corner exit. The 700-case properties run from a fixed seed.
+//! one case in 400 000, and some cycles of exits and re-entries like it). A census of
+//! 2026-12-18 found a corner exit whose mode lost its side to the projection's residue. The
+//! 700-case properties run from a fixed seed.
 
 use hybrid::nalgebra::SVector;
 use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
@@ -1557,12 +1558,14 @@ fn a_tangential_exit_next_to_a_two_fold_does_not_alternate() {
     agree_3d(&m, x0, 10f64.powf(-6.455579500320164)).unwrap();
 }
 
-/// Open: sliding on the intersection ends (t ≈ 3.0884) in Q0, and `5e-11` later the
-/// hand-written version logs a repelling surface into Q1 and a crossing back, from `settle`'s
-/// `repels()`, while the macro version logs nothing more: the pair is a tangency's rounding
-/// (also on 8677a9f). Found by the 20 000-case runs on 2026-12-17.
+/// Sliding on the intersection ends (t ≈ 3.0884) in Q0, with the state `1.7e-13` and
+/// `8.8e-13` behind the planes on Q1's and Q2's sides (the projection's residue, below its
+/// threshold). The corner chose Q0, whose field moves into its own quadrant, so that exit is
+/// the last event. Before, `settle` took the sides from the signs of `h`, the first step found
+/// Q0 "crossing" plane 1, and the hand-written version logged a repelling surface into Q1 and
+/// a crossing back `5e-11` later, which the macro version did not (found by the 20 000-case
+/// runs on 2026-12-17).
 #[test]
-#[ignore = "open: a spurious repelling-and-back pair just after a corner exit"]
 fn a_corner_exit_logs_no_spurious_repelling_pair() {
     let m = Affine::<3> {
         c0: 0.3351674944278068,
@@ -1629,5 +1632,22 @@ fn a_corner_exit_logs_no_spurious_repelling_pair() {
         ],
     };
     let x0 = State::<3>::new(0.07766447798244519, 2.927183572302404, -0.958603956924377);
-    agree_3d(&m, x0, 10f64.powf(-7.67073584336984)).unwrap();
+    let tol = 10f64.powf(-7.67073584336984);
+    agree_3d(&m, x0, tol).unwrap();
+    let opts = Options {
+        rtol: tol,
+        atol: tol,
+        ..Options::default()
+    };
+    let hand = simulate(&m, quadrant(&m, &x0).unwrap(), 0.0, x0, 4.0, &opts).unwrap();
+    // Slide on y = c₁, the intersection, and its two ends: nothing after.
+    assert_eq!(hand.events.len(), 4, "{:?}", hand.events);
+    let last = &hand.events[3];
+    assert_eq!(
+        last.kind,
+        hybrid::EventKind::SlidingEnd,
+        "{:?}",
+        hand.events
+    );
+    assert_eq!(last.after, hybrid::Motion::Mode(Quad(0)));
 }

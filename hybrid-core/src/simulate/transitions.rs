@@ -760,6 +760,16 @@ where
                 {
                     // On the surface the sign of `h` is rounding (or the projection's residue
                     // at a corner); the side is the one the transition chose.
+                } else if !self.motion.is_sliding()
+                    && self.sides[i] != 0
+                    && hv * f64::from(self.sides[i]) < 0.0
+                    && hv.abs() <= self.opt.surface_tol
+                    && self.side_of_mode(m, i) == Some(self.sides[i])
+                {
+                    // A mode just entered (a corner left, a slide ended) within `surface_tol`
+                    // of a region surface, behind it by the projection's residue: the side is
+                    // the mode's own, which the transition chose. The first step finds the
+                    // state moving into it, or a crossing at its start.
                 } else if hv != 0.0 {
                     self.sides[i] = if hv > 0.0 { 1 } else { -1 };
                 } else if self.sides[i] == 0 {
