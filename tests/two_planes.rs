@@ -15,10 +15,9 @@
 //! turn back into the corner, two solutions for the weights in the square, and a flow exactly
 //! along a plane that lost its side, a slide re-entered at a tangency, a velocity `0/0` at a
 //! two-fold, a grazing next to a two-fold taken for a repelling surface, and repeated exits at
-//! a fold of the weights; each has its own test below. The last is `#[ignore]`d and open (about
-//! one case in 400 000, and some cycles of exits and re-entries like it). A census of
-//! 2026-12-18 found a corner exit whose mode lost its side to the projection's residue. The
-//! 700-case properties run from a fixed seed.
+//! a fold of the weights (where the steps' error estimates missed their errors); each has its
+//! own test below. A census of 2026-12-18 found a corner exit whose mode lost its side to the
+//! projection's residue. The 700-case properties run from a fixed seed.
 
 use hybrid::nalgebra::SVector;
 use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
@@ -1259,17 +1258,18 @@ fn event_times<M, const N: usize>(traj: &Trajectory<M, N>) -> Vec<f64> {
     traj.events.iter().map(|e| e.t).collect()
 }
 
-/// Open: sliding on the intersection ends at a fold of its weights again and again (slide on
-/// `y = c₁`, back onto `x = c₀`, the intersection, the fold; about twenty cycles of 0.05). Each
-/// cycle leaves from the same point, but the velocity has a square-root singularity in its
-/// derivative at the fold, the steps' error estimates miss it, and at `tol = 1e-6` the macro
-/// and hand-written versions part by up to `7.4e-4` in event time, beyond the `100 tol` the
-/// property allows, and each is about that far from a run at `1e-12`: the accuracy is lost at
-/// the folds (`--nocapture` prints the figures at five tolerances, BENCHMARKS.md). One case in
-/// about 400 000 of the 3-D affine property.
+/// Sliding on the intersection ends at a fold of its weights again and again (slide on
+/// `y = c₁`, back onto `x = c₀`, the intersection, the fold; twenty cycles of 0.05, 45
+/// events). Each cycle leaves from the same point. The velocity behaves as `√(t_fold − t)`
+/// there; steps that came within their own length of the fold had error estimates a hundred
+/// times below their errors, and at `tol = 1e-6` the event times were `6.6e-4` off a run at
+/// `1e-12` (`1.9e-7` at `1e-10`), the versions `7.4e-4` apart. Steps towards a fold now end a
+/// quarter of the way to it. Checked: at five tolerances every event time of both versions is
+/// within `100 tol` of the run at `1e-12` (measured: at most `24 tol`; the `1e-12` run is
+/// itself within `5e-11` of one at `1e-13`), and the versions agree (`--nocapture` prints
+/// the figures). One case in about 400 000 of the 3-D affine property.
 #[test]
-#[ignore = "open: repeated exits at a fold of the intersection's weights lose the tolerance"]
-fn repeated_fold_exits_keep_the_versions_within_a_hundred_tolerances() {
+fn repeated_fold_exits_keep_the_accuracy_of_the_tolerance() {
     let m = Affine::<3> {
         c0: 0.5780257745838189,
         c1: -0.8959081631267282,
@@ -1343,11 +1343,16 @@ fn repeated_fold_exits_keep_the_versions_within_a_hundred_tolerances() {
     let reference = times(1e-12, true);
     for tol in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10] {
         let (hand, mac) = (times(tol, true), times(tol, false));
+        assert_eq!(hand.len(), reference.len());
+        assert_eq!(mac.len(), reference.len());
+        let (h, m) = (apart(&hand, &reference), apart(&mac, &reference));
         println!(
-            "tol {tol:e}: hand {:.1e}, macro {:.1e} from the reference; versions {:.1e} apart",
-            apart(&hand, &reference),
-            apart(&mac, &reference),
+            "tol {tol:e}: hand {h:.1e}, macro {m:.1e} from the reference; versions {:.1e} apart",
             apart(&hand, &mac)
+        );
+        assert!(
+            h <= 100.0 * tol && m <= 100.0 * tol,
+            "tol {tol:e}: {h:e}, {m:e}"
         );
     }
     both_3d(&m, x0, 1e-6);

@@ -26,6 +26,13 @@
 //! Where on two surfaces no weights in the square hold the state (at an arrival, or at a face
 //! whose pair of modes does not press into the remaining surface, or at a fold where the
 //! weights cease to exist), [`Corner::leave`] finds the motion consistent with all four fields.
+//!
+//! A fold is where the discriminant `Δ = b² − 4ac` of the quadratic `a λ₀² + b λ₀ + c` falls
+//! through zero. Both roots meet there and move as `±√Δ`, so the sliding velocity has a
+//! square-root singularity in its derivative at the fold. Its scaled value
+//! `δ = Δ / (b² + 4|ac|) ∈ [−1, 1]` is an exit function of its own ([`FOLD_EXIT`]). The step
+//! loop keeps steps that approach a fold inside the region where the velocity is smooth
+//! ([`fold_step`]).
 
 use crate::error::{At, Error, SurfaceRef};
 use crate::model::{Model, State};
@@ -37,6 +44,28 @@ pub const MAX_SURFACES: usize = 3;
 
 /// Corners around an intersection of [`MAX_SURFACES`] surfaces.
 pub(crate) const CORNERS: usize = 1 << MAX_SURFACES;
+
+/// The exit function of a fold on two surfaces: after `λ₀, 1 − λ₀, λ₁, 1 − λ₁` comes the
+/// scaled discriminant `δ` (module docs).
+pub(crate) const FOLD_EXIT: usize = 4;
+
+/// The largest step towards a fold of an intersection's weights, from the scaled
+/// discriminant `δ₀` at the start of a step of length `dt` and `δ₁` at its end: a quarter of
+/// the time `δ₁ / ((δ₀ − δ₁)/dt)` that `δ` takes to reach zero at its current rate, while it
+/// is falling and that time exceeds `floor`; `None` otherwise.
+///
+/// The velocity `v` behaves as `√(t_fold − t)` there, its Taylor series about a point at
+/// distance `d` from the fold converges within `d`, and a step of length `d/4` stays inside
+/// that disc: its error estimate then measures its error (at `h ≈ d` the two parted by two
+/// orders of magnitude). The steps approach the fold geometrically, and the one that is left
+/// within `floor` of it (a thousand event tolerances) crosses it.
+pub(crate) fn fold_step(d0: f64, d1: f64, dt: f64, floor: f64) -> Option<f64> {
+    if !(d1 > 0.0 && d1 < d0 && d0.is_finite() && dt > 0.0) {
+        return None;
+    }
+    let to_fold = d1 * dt / (d0 - d1);
+    (to_fold > floor).then_some(0.25 * to_fold)
+}
 
 /// Weights `λ` (the first `k` are used).
 pub(crate) type Weights = [f64; MAX_SURFACES];
@@ -173,6 +202,17 @@ impl<const N: usize> Corner<N> {
         (den != 0.0).then(|| num / den)
     }
 
+    /// The scaled discriminant `δ = (b² − 4ac)/(b² + 4|ac|)` of the quadratic (two surfaces):
+    /// negative past a fold; `+∞` where `a` is negligible ([`quadratic_roots`] then solves
+    /// a linear equation, which has no fold).
+    fn fold_value([qa, qb, qc]: [f64; 3]) -> f64 {
+        let scale = qb * qb + 4.0 * (qa * qc).abs();
+        if qa.abs() <= 1e-12 * qa.abs().max(qb.abs()).max(qc.abs()) || scale == 0.0 {
+            return f64::INFINITY;
+        }
+        (qb * qb - 4.0 * qa * qc) / scale
+    }
+
     /// Two surfaces: the solutions by branch, one per real root `λ₀` of the quadratic
     /// ([`quadratic_roots`]).
     fn bilinear_weights(&self) -> [Option<Weights>; 2] {
@@ -204,8 +244,8 @@ impl<const N: usize> Corner<N> {
     /// Two surfaces past a fold (no real root): the weights at the vertex of the quadratic,
     /// `λ₀ = −b/2a`, where both roots met at the fold, so that the velocity of stage points
     /// past the fold continues the one at the fold.
-    fn vertex(&self) -> Option<Weights> {
-        let [qa, qb, qc] = self.quadratic();
+    /// `[a, b, c]` are the quadratic's coefficients ([`Self::quadratic`]).
+    fn vertex(&self, [qa, qb, qc]: [f64; 3]) -> Option<Weights> {
         if qa.abs() <= 1e-12 * qa.abs().max(qb.abs()).max(qc.abs()) {
             return None;
         }
@@ -245,13 +285,14 @@ impl<const N: usize> Corner<N> {
     /// surfaces `branch` is not used.
     pub fn weights(&self, branch: u8) -> Option<Weights> {
         match self.k {
-            2 => {
-                let [qa, qb, qc] = self.quadratic();
-                quadratic_roots(qa, qb, qc)[usize::from(branch & 1)]
-                    .and_then(|l0| self.completed(l0))
-            }
+            2 => self.on_branch(self.quadratic(), branch),
             _ => self.newton_weights(),
         }
+    }
+
+    /// Two surfaces: the weights on `branch` from the quadratic's coefficients `[a, b, c]`.
+    fn on_branch(&self, [qa, qb, qc]: [f64; 3], branch: u8) -> Option<Weights> {
+        quadratic_roots(qa, qb, qc)[usize::from(branch & 1)].and_then(|l0| self.completed(l0))
     }
 
     /// The solution nearest to the unit cube and its branch (the lower branch on a tie).
@@ -277,22 +318,29 @@ impl<const N: usize> Corner<N> {
 
     /// The sliding velocity and the exit functions, from the solution on `branch`:
     /// `v(λ)` with `λ` clamped to the unit cube (so that stage points of a step that overshoots
-    /// the end of the sliding still see a field of Filippov's set; past a fold, where the
-    /// branch has ceased to exist, the weights at the vertex of the quadratic), and
+    /// the end of the sliding still see a field of Filippov's set), and
     /// `[λ₀, 1 − λ₀, λ₁, 1 − λ₁, …]`, all positive while the sliding lasts (`+∞` past the `k`
-    /// surfaces; `−1` each when there is no solution on `branch`).
+    /// surfaces; `−1` each when there is no solution on `branch`). On two surfaces the fifth is
+    /// the scaled discriminant `δ` ([`FOLD_EXIT`]), and past a fold, where the branch has ceased
+    /// to exist, both the velocity and the weights' exit values take the weights at the vertex
+    /// of the quadratic, which continue those at the fold: `δ` alone marks the fold.
     pub fn solve(&self, branch: u8) -> (State<N>, Exits) {
-        let weights = self.weights(branch);
         let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+        let weights = match self.k {
+            2 => {
+                let q = self.quadratic();
+                e[FOLD_EXIT] = Self::fold_value(q);
+                self.on_branch(q, branch).or_else(|| self.vertex(q))
+            }
+            _ => self.newton_weights(),
+        };
         for j in 0..self.k {
             (e[2 * j], e[2 * j + 1]) = match weights {
                 Some(l) => (l[j], 1.0 - l[j]),
                 None => (-1.0, -1.0),
             };
         }
-        let past_fold = || (self.k == 2).then(|| self.vertex()).flatten();
         let l = weights
-            .or_else(past_fold)
             .unwrap_or([0.5; MAX_SURFACES])
             .map(|v| v.clamp(0.0, 1.0));
         let v =
@@ -578,6 +626,44 @@ mod tests {
             n[1][c] = fc[1];
         }
         Corner { k: 2, f: fields, n }
+    }
+
+    #[test]
+    fn a_fold_is_where_the_scaled_discriminant_falls_through_zero() {
+        // n₀ = (−2, −2, −2, 2), n₁ = (−2, 1, 1, q): a = −12, b = 16 − 2q, c = −6, so
+        // Δ = (16 − 2q)² − 288 and δ = Δ / ((16 − 2q)² + 288), zero at q* = 8 − 6√2, where
+        // both roots meet inside the square (λ ≈ (0.71, 0.71)).
+        let corner = |q: f64| plane([[-2.0, -2.0], [-2.0, 1.0], [-2.0, 1.0], [2.0, q]]);
+        let q_fold = 8.0 - 6.0 * 2f64.sqrt();
+        for q in [q_fold - 1e-3, q_fold + 1e-3, -1.0, 0.5] {
+            let b2 = (16.0 - 2.0 * q) * (16.0 - 2.0 * q);
+            let delta = (b2 - 288.0) / (b2 + 288.0);
+            let (_, e) = corner(q).solve(1);
+            assert!((e[FOLD_EXIT] - delta).abs() < 1e-15, "{q}: {e:?}");
+        }
+        let (before, after) = (corner(q_fold - 1e-6), corner(q_fold + 1e-6));
+        assert!(before.inside().is_some() && after.weights(0).is_none());
+        // Past the fold the weights' exit values are the vertex's, which continue the
+        // branch's: only δ changes sign.
+        let (e0, e1) = (before.solve(1).1, after.solve(1).1);
+        assert!(e0[FOLD_EXIT] > 0.0 && e1[FOLD_EXIT] < 0.0);
+        for k in 0..FOLD_EXIT {
+            assert!(e0[k] > 0.2 && (e0[k] - e1[k]).abs() < 1e-2, "{e0:?} {e1:?}");
+        }
+    }
+
+    #[test]
+    fn steps_towards_a_fold_end_a_quarter_of_the_way_to_it() {
+        // δ fell from 0.5 to 0.25 in 1: at that rate it reaches 0 in 1 more.
+        assert_eq!(fold_step(0.5, 0.25, 1.0, 1e-9), Some(0.25));
+        assert_eq!(fold_step(0.25, 0.5, 1.0, 1e-9), None, "rising");
+        assert_eq!(
+            fold_step(0.5, 0.25, 1.0, 2.0),
+            None,
+            "within the floor: crosses"
+        );
+        assert_eq!(fold_step(f64::INFINITY, 0.25, 1.0, 1e-9), None);
+        assert_eq!(fold_step(0.5, -0.25, 1.0, 1e-9), None, "past the fold");
     }
 
     #[test]

@@ -4,7 +4,8 @@
 use super::{Engine, Watched};
 use crate::error::{Error, SurfaceRef};
 use crate::intersection::{
-    corner_side, interior, intersection_point, onto_surfaces, Leave, CORNERS, MAX_SURFACES,
+    corner_side, interior, intersection_point, onto_surfaces, Leave, CORNERS, FOLD_EXIT,
+    MAX_SURFACES,
 };
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
@@ -744,9 +745,12 @@ where
                 branch,
             } => {
                 // λⱼ reached 0 (even k) or 1 (odd k): the state leaves surface j to that side
-                // and slides on the others between the modes on that side.
-                let (j, side) = (k / 2, k % 2);
+                // and slides on the others between the modes on that side. At a fold of two
+                // surfaces' weights no face is reached: `j` then only feeds the face test,
+                // which a fold fails.
                 let count = usize::from(count);
+                let fold = count == 2 && k == FOLD_EXIT;
+                let (j, side) = if fold { (0, 0) } else { (k / 2, k % 2) };
                 if count == 2 {
                     // The face of the square is Filippov sliding on the other surface between
                     // the two modes on that side of surface j. Where those do not both press
@@ -765,7 +769,7 @@ where
                     // at a fold, where both branches meet and no face is reached.
                     let bound = f64::from(side as u8);
                     let (other, mine) = (1 - (branch & 1), c.weights(branch));
-                    let at_face = mine.is_some_and(|l| (l[j] - bound).abs() <= FACE_BAND);
+                    let at_face = !fold && mine.is_some_and(|l| (l[j] - bound).abs() <= FACE_BAND);
                     // The face's slide is tangent to surface j here; it leaves the corner only
                     // if it moves into side `side` of j after.
                     let face = Motion::Filippov {

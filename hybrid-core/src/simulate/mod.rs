@@ -18,6 +18,7 @@ mod transitions;
 
 use self::events::Next;
 use crate::error::{Error, Failure, SurfaceRef};
+use crate::intersection::{fold_step, FOLD_EXIT};
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
@@ -553,6 +554,7 @@ where
                 });
             }
             let (t, x, f) = (self.t, self.x, self.f);
+            let (motion0, fold0) = (self.motion, self.exits[FOLD_EXIT]);
             let model = self.model;
             let motion = self.motion;
             let stats = &mut self.stats;
@@ -659,6 +661,16 @@ where
             self.retrying = false;
             if let Some(resume) = resume_h.take() {
                 h = resume;
+            }
+            if let Motion::Intersection { count: 2, .. } = self.motion {
+                // Towards a fold of the weights, steps stay where the velocity is smooth.
+                let floor = 1e3 * self.time_tol(self.t);
+                let (d1, dt) = (self.exits[FOLD_EXIT], self.t - t);
+                if let (true, Some(limit)) =
+                    (motion0 == self.motion, fold_step(fold0, d1, dt, floor))
+                {
+                    h = h.min(limit);
+                }
             }
         }
         Ok(())
