@@ -16,8 +16,11 @@
 //! along a plane that lost its side, a slide re-entered at a tangency, a velocity `0/0` at a
 //! two-fold, a grazing next to a two-fold taken for a repelling surface, and repeated exits at
 //! a fold of the weights (where the steps' error estimates missed their errors); each has its
-//! own test below. A census of 2026-12-18 found a corner exit whose mode lost its side to the
-//! projection's residue. The 700-case properties run from a fixed seed.
+//! own test below. Censuses of 2026-12-18 found a corner exit whose mode lost its side to the
+//! projection's residue, and a slide into a two-fold that a loose tolerance took for a plain
+//! exit; and one case the tolerance cannot resolve, a rest point `4e-9` before a fold, which
+//! the runs step past at tolerances above `1e-9`. The 700-case properties run from a fixed
+//! seed.
 
 use hybrid::nalgebra::SVector;
 use hybrid::{simulate, Direction, Model, Options, State, Trajectory, Transition, Watch};
@@ -348,10 +351,11 @@ fn quadrant<const N: usize>(m: &Affine<N>, x: &State<N>) -> Option<Quad> {
     (hx != 0.0 && hy != 0.0).then(|| Quad(u8::from(hx > 0.0) + 2 * u8::from(hy > 0.0)))
 }
 
-/// Whether `at` is a two-fold of plane `i` (checked here, not by the engine): the state on the
-/// plane, and the two fields across it on the state's side of the other plane both tangent to
-/// it (normal components within `1e-5 (1 + ‖f‖∞)`).
-fn is_two_fold<const N: usize>(m: &Affine<N>, i: usize, at: &hybrid::At) -> bool {
+/// Whether `at` is a two-fold of plane `i` (checked here, not by the engine) at relative
+/// tolerance `rtol`: the state on the plane, and the two fields across it on the state's side
+/// of the other plane both tangent to it, their normal components within
+/// `max(1e-5, 200 rtol) (1 + ‖f‖∞)` (twice what the engine allows a located exit).
+fn is_two_fold<const N: usize>(m: &Affine<N>, i: usize, at: &hybrid::At, rtol: f64) -> bool {
     let x = State::<N>::from_iterator(at.state.iter().copied());
     let o = 1 - i;
     if m.surface(i, at.t, &x).abs() > 1e-7 {
@@ -368,7 +372,7 @@ fn is_two_fold<const N: usize>(m: &Affine<N>, i: usize, at: &hybrid::At) -> bool
     sides.iter().any(|&s| {
         [0u8, 1].iter().all(|&b| {
             let f = m.field(Quad((s << o) | (b << i)), at.t, &x);
-            f[i].abs() <= 1e-5 * (1.0 + f.amax())
+            f[i].abs() <= (200.0 * rtol).max(1e-5) * (1.0 + f.amax())
         })
     })
 }
@@ -390,7 +394,9 @@ where
     let (traj, fold) = match simulate(mm, mode, 0.0, x0, 4.0, opts) {
         Ok(t) => (t, None),
         Err(f) => match &f.error {
-            hybrid::Error::TwoFold { surface, at } if is_two_fold(m, surface.index, at) => {
+            hybrid::Error::TwoFold { surface, at }
+                if is_two_fold(m, surface.index, at, opts.rtol) =>
+            {
                 let t = at.t;
                 (*f.trajectory, Some(t))
             }
@@ -1094,6 +1100,36 @@ fn a_face_slide_that_leaves_to_second_order_continues_the_motion() {
     assert!((traj.last.x[0] - m.c0).abs() < 1e-12 && traj.last.x[1] < m.c1);
 }
 
+/// On the intersection `x = c₀`, `y = c₁` at height `z`: the bilinear weights `λ` solving
+/// `Σ_c w_c(λ) f_c · e_j = 0` (`j = 0, 1`), by Newton's method from `l` (difference
+/// Jacobian), and the velocity `v_z = Σ_c w_c(λ) f_c · e_z` (written here, not the engine's).
+fn corner_weights(m: &Affine<3>, z: f64, mut l: [f64; 2]) -> ([f64; 2], f64) {
+    let f = fields_at(m, &State::<3>::new(m.c0, m.c1, z));
+    let w = |l: [f64; 2]| {
+        [
+            (1.0 - l[0]) * (1.0 - l[1]),
+            l[0] * (1.0 - l[1]),
+            (1.0 - l[0]) * l[1],
+            l[0] * l[1],
+        ]
+    };
+    let g = |l: [f64; 2], j: usize| (0..4).map(|c| w(l)[c] * f[c][j]).sum::<f64>();
+    for _ in 0..30 {
+        let (g0, g1) = (g(l, 0), g(l, 1));
+        let d = |j: usize, i: usize| {
+            let e = 1e-7;
+            let mut p = l;
+            p[i] += e;
+            (g(p, j) - g(l, j)) / e
+        };
+        let [d00, d01, d10, d11] = [d(0, 0), d(0, 1), d(1, 0), d(1, 1)];
+        let det = d00 * d11 - d01 * d10;
+        l[0] -= (g0 * d11 - g1 * d01) / det;
+        l[1] -= (g1 * d00 - g0 * d10) / det;
+    }
+    (l, (0..4).map(|c| w(l)[c] * f[c][2]).sum::<f64>())
+}
+
 /// On the intersection two solutions for the weights lie in the square past `z* ≈ −1.7866`:
 /// the one the motion follows (moving down in `z`) and another whose velocity moves up. The
 /// motion keeps its own branch. Before, the nearer-to-the-square choice jumped between them at
@@ -1163,39 +1199,7 @@ fn sliding_on_the_intersection_keeps_its_branch_of_weights() {
         .find(|e| e.kind == hybrid::EventKind::SlidingStart && e.after.codimension() == 2)
         .unwrap();
     assert!(traj.last.motion.codimension() == 2, "{:?}", traj.last);
-    // λ solving Σ_c w_c(λ) f_c · e_j = 0 (j = 0, 1) by Newton from `l`, and v_z.
-    let weights = |z: f64, mut l: [f64; 2]| {
-        let f = fields_at(&m, &State::<3>::new(m.c0, m.c1, z));
-        let g = |l: [f64; 2], j: usize| {
-            let w = [
-                (1.0 - l[0]) * (1.0 - l[1]),
-                l[0] * (1.0 - l[1]),
-                (1.0 - l[0]) * l[1],
-                l[0] * l[1],
-            ];
-            (0..4).map(|c| w[c] * f[c][j]).sum::<f64>()
-        };
-        for _ in 0..30 {
-            let (g0, g1) = (g(l, 0), g(l, 1));
-            let d = |j: usize, i: usize| {
-                let e = 1e-7;
-                let mut p = l;
-                p[i] += e;
-                (g(p, j) - g(l, j)) / e
-            };
-            let [d00, d01, d10, d11] = [d(0, 0), d(0, 1), d(1, 0), d(1, 1)];
-            let det = d00 * d11 - d01 * d10;
-            l[0] -= (g0 * d11 - g1 * d01) / det;
-            l[1] -= (g1 * d00 - g0 * d10) / det;
-        }
-        let w = [
-            (1.0 - l[0]) * (1.0 - l[1]),
-            l[0] * (1.0 - l[1]),
-            (1.0 - l[0]) * l[1],
-            l[0] * l[1],
-        ];
-        (l, (0..4).map(|c| w[c] * f[c][2]).sum::<f64>())
-    };
+    let weights = |z: f64, l: [f64; 2]| corner_weights(&m, z, l);
     let (mut l, _) = weights(start.x[2], [0.5, 0.5]);
     assert!(l.iter().all(|v| (0.0..=1.0).contains(v)), "{l:?}");
     let steps = 20_000;
@@ -1378,7 +1382,9 @@ fn ends_at_a_two_fold(m: &Affine<3>, x0: State<3>, tol: f64) {
     .unwrap_err();
     for e in [hand.error, mac.error] {
         match e {
-            hybrid::Error::TwoFold { surface, at } => assert!(is_two_fold(m, surface.index, &at)),
+            hybrid::Error::TwoFold { surface, at } => {
+                assert!(is_two_fold(m, surface.index, &at, opts.rtol))
+            }
             e => panic!("{e}"),
         }
     }
@@ -1655,4 +1661,155 @@ fn a_corner_exit_logs_no_spurious_repelling_pair() {
         hand.events
     );
     assert_eq!(last.after, hybrid::Motion::Mode(Quad(0)));
+}
+
+/// A slide on `y = c₁` runs into a two-fold (both fields tangent to the plane), which every
+/// tolerance from `1e-8` to `1e-12` reports as `Error::TwoFold` at t = 3.4582232. At
+/// `tol = 2.3e-7` the integration's error, amplified by the sliding velocity's `0/0` near the
+/// two-fold, brings the slide to β's fold line `1e-5` away from it, where α's normal component
+/// is `2.4e-5` (hand-written) or `1e-5` (macro) of the field. The two-fold test took `1e-6`
+/// whatever the tolerance, so both ended the slide as a plain exit, `4.2e-5` apart in time
+/// (180 tol; found by the 20 000-case runs on 2026-12-18, about one case in a million, the
+/// same on 1bc0988). At a located exit it now allows `100 rtol` (`2.3e-5` here): the macro
+/// version reports the two-fold, and the versions are compared up to shortly before it (the
+/// hand-written one, a hair above, passes it, one of the continuations). At `1e-8` both
+/// report it.
+#[test]
+fn a_slide_into_a_two_fold_is_compared_up_to_it_at_loose_tolerance() {
+    let m = Affine::<3> {
+        c0: 0.0,
+        c1: 0.3892284379393179,
+        b: [
+            [0.0, 0.0, 0.0],
+            [-1.7168076565599963, 1.8259757600674713, 1.9896855112587644],
+            [0.0, 0.0, 0.0],
+            [1.5311730983507568, 0.9180449575071411, -0.6843678290427787],
+        ],
+        a: [
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [
+                [-0.5373337706611824, -0.5040424013929352, 0.6388484203801619],
+                [
+                    -0.34743739230474147,
+                    -0.7121984020581298,
+                    -0.26527364477172355,
+                ],
+                [-0.16336008490501447, -0.633969357138497, 0.8388392978173675],
+            ],
+            [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+            [
+                [
+                    -0.5565628715735574,
+                    0.6781207695107947,
+                    -0.061595120695289586,
+                ],
+                [-0.6267742456733398, -0.4841400287292701, 0.1638816666584373],
+                [
+                    0.19549821009160187,
+                    0.11504460318981877,
+                    -0.16589863877344085,
+                ],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(1.7962318359302574, 0.9865183554953687, 1.83775958052566);
+    agree_3d(&m, x0, 10f64.powf(-6.638593547872545)).unwrap();
+    agree_3d(&m, x0, 1e-8).unwrap();
+    ends_at_a_two_fold(&m, x0, 1e-8);
+}
+
+/// Sliding on the intersection comes to rest `4.3e-9` before a fold of its weights: on the
+/// branch it follows `v_z` falls to zero at `z* ≈ −1.4573825614`, while the weights cease to
+/// exist at `z_f ≈ −1.4573825657`. From `1e-9` on, both versions rest at `z*` (found here by
+/// bisection on `v_z` from Newton weights, [`corner_weights`]). At looser tolerances the
+/// state's error exceeds the gap: a run steps past the fold, leaves (the slide on `y = c₁`
+/// returns to the intersection `1.5e-3` higher up), and repeats that cycle, each version at
+/// its own times. That is the resolution of the tolerance, not a defect the engine could
+/// remove; the 20 000-case runs find such cases about once in a million (2026-12-18).
+#[test]
+fn a_rest_point_just_before_a_fold_is_kept_at_tight_tolerance() {
+    let m = Affine::<3> {
+        c0: -0.23165650957152892,
+        c1: 0.845091417676528,
+        b: [
+            [-0.22516512436851818, 1.637653225700555, -1.2353144453165836],
+            [
+                -0.9690880492214093,
+                -1.4417473613175136,
+                -0.8319617588405399,
+            ],
+            [1.4766242346270329, -1.1614864381339953, 1.1295517901050773],
+            [1.06616352186487, -0.8141873634597694, 1.0202530873368236],
+        ],
+        a: [
+            [
+                [-0.8903760355631831, 0.36356867775911594, 0.5974147071271368],
+                [-0.9610910969133044, 0.5035085095723002, 0.9886264932988904],
+                [
+                    -0.6451758260701008,
+                    0.16976060834561638,
+                    -0.45245246762003316,
+                ],
+            ],
+            [
+                [0.41965459383834175, 0.840162284190736, -0.10456462126727441],
+                [-0.835986527231203, 0.8385565432623946, 0.742916946719365],
+                [0.10382868679980589, -0.880239681877648, 0.18826926585777354],
+            ],
+            [
+                [
+                    -0.9507557637910311,
+                    -0.4609504630219796,
+                    0.21478354444241118,
+                ],
+                [0.44815523963939397, 0.37988243095454927, 0.3440805266816173],
+                [
+                    0.06167377390489582,
+                    0.18069352732828708,
+                    0.47338542453002974,
+                ],
+            ],
+            [
+                [-0.394844251974237, -0.3745444019737806, -0.9127112759963579],
+                [
+                    0.9197239994463908,
+                    0.030528540055023853,
+                    -0.9524762333628332,
+                ],
+                [0.0, -0.9118896665827451, 0.22111965931591687],
+            ],
+        ],
+    };
+    let x0 = State::<3>::new(-1.3618967446892638, 1.539411569903926, -0.47035620567062486);
+    // z* by bisection on v_z between a point just above the fold (`7e-10`) and one well
+    // above it, the weights continued from one on the branch.
+    let l = corner_weights(&m, -1.457382, [0.0222, 0.36]).0;
+    let (mut lo, mut hi) = (-1.457382565, -1.457382);
+    assert!(corner_weights(&m, lo, l).1 > 0.0 && corner_weights(&m, hi, l).1 < 0.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if corner_weights(&m, mid, l).1 < 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let z_rest = hi;
+    assert!((z_rest + 1.4573825614).abs() < 1e-9, "{z_rest}");
+    for tol in [1e-10, 1e-12] {
+        let traj = both_3d(&m, x0, tol);
+        assert_eq!(traj.last.motion.codimension(), 2, "{:?}", traj.events);
+        assert!(
+            traj.events
+                .iter()
+                .all(|e| e.kind != hybrid::EventKind::SlidingEnd),
+            "{:?}",
+            traj.events
+        );
+        assert!(
+            (traj.last.x[2] - z_rest).abs() < 10.0 * tol,
+            "{} vs {z_rest}",
+            traj.last.x[2]
+        );
+    }
 }

@@ -348,7 +348,7 @@ where
         alpha_side,
     };
     let here = at(model, t, &motion, x);
-    match two_fold(model, surface, alpha, beta, t, x, stats) {
+    match two_fold(model, surface, alpha, beta, t, x, TWO_FOLD, stats) {
         Ok(true) => Error::TwoFold {
             surface: SurfaceRef::of(model, surface),
             at: here,
@@ -358,9 +358,13 @@ where
     }
 }
 
+/// The least relative size [`two_fold`] takes a normal component for (`10⁻⁶`).
+pub(crate) const TWO_FOLD: f64 = 1e-6;
+
 /// Whether `(t, x)` is a two-fold of `surface` between `alpha` and `beta`: both normal
-/// components vanish, `|∇h · f| ≤ 10⁻⁶ ‖∇h‖ ‖f‖` (∞-norms, `∇h` by central differences) for
+/// components vanish, `|∇h · f| ≤ rel ‖∇h‖ ‖f‖` (∞-norms, `∇h` by central differences) for
 /// both fields.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn two_fold<Md, const N: usize, const S: usize>(
     model: &Md,
     surface: usize,
@@ -368,6 +372,7 @@ pub(crate) fn two_fold<Md, const N: usize, const S: usize>(
     beta: Md::Mode,
     t: f64,
     x: &State<N>,
+    rel: f64,
     stats: &mut Stats,
 ) -> Result<bool, Error>
 where
@@ -375,7 +380,7 @@ where
 {
     let p = filippov_point_checked(model, surface, alpha, beta, t, x, stats)?;
     let g = gradient(model, surface, t, x, stats).amax();
-    let tangent = |n: f64, f: &State<N>| n.abs() <= 1e-6 * g * f.amax();
+    let tangent = |n: f64, f: &State<N>| n.abs() <= rel * g * f.amax();
     Ok(tangent(p.na, &p.fa) && tangent(p.nb, &p.fb))
 }
 

@@ -11,7 +11,7 @@ use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
     direction_of, exit_values, filippov_eval, gradient, known_exits, motion_eval, motion_velocity,
-    probe_step, rate, reset, two_fold, Exits, FilippovEnd, StageEnd,
+    probe_step, rate, reset, two_fold, Exits, FilippovEnd, StageEnd, TWO_FOLD,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -871,6 +871,12 @@ where
                 beta,
                 alpha_side,
             } => {
+                // At a located exit both normal components are as accurate as the state: one
+                // within a hundred relative tolerances of zero is that of a two-fold the
+                // integration cannot tell from a pass next to it (near a two-fold the sliding
+                // velocity is a ratio of two small numbers, and the point where the slide
+                // meets a fold line moves far for a small error in the state).
+                let rel = (100.0 * self.opt.rtol).max(TWO_FOLD);
                 if two_fold(
                     self.model,
                     surface,
@@ -878,6 +884,7 @@ where
                     beta,
                     self.t,
                     &self.x,
+                    rel,
                     &mut self.stats,
                 )? {
                     return Err(Error::TwoFold {
