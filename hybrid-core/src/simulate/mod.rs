@@ -554,9 +554,9 @@ where
                 });
             }
             let (t, x, f) = (self.t, self.x, self.f);
-            let (motion0, fold0) = (self.motion, self.exits[FOLD_EXIT]);
             let model = self.model;
             let motion = self.motion;
+            let fold0 = self.exits[FOLD_EXIT];
             let stats = &mut self.stats;
             self.dense_cache = None;
             // One stepper instance per kind of motion, so that each stage runs the motion's own
@@ -662,18 +662,24 @@ where
             if let Some(resume) = resume_h.take() {
                 h = resume;
             }
-            if let Motion::Intersection { count: 2, .. } = self.motion {
-                // Towards a fold of the weights, steps stay where the velocity is smooth.
-                let floor = 1e3 * self.time_tol(self.t);
-                let (d1, dt) = (self.exits[FOLD_EXIT], self.t - t);
-                if let (true, Some(limit)) =
-                    (motion0 == self.motion, fold_step(fold0, d1, dt, floor))
-                {
-                    h = h.min(limit);
-                }
+            if let Motion::Intersection { count: 2, .. } = motion {
+                h = self.towards_fold(h, motion, t, fold0);
             }
         }
         Ok(())
+    }
+
+    /// The step proposal `h` after a step from `t` on a two-surface intersection `before`
+    /// (scaled discriminant `d0` at its start), bounded by [`fold_step`] while the motion goes
+    /// on: towards a fold of the weights, steps stay where the velocity is smooth.
+    #[inline(never)]
+    fn towards_fold(&self, h: f64, before: Motion<Md::Mode>, t: f64, d0: f64) -> f64 {
+        let floor = 1e3 * self.time_tol(self.t);
+        let (d1, dt) = (self.exits[FOLD_EXIT], self.t - t);
+        match fold_step(d0, d1, dt, floor) {
+            Some(limit) if before == self.motion => h.min(limit),
+            _ => h,
+        }
     }
 
     /// The trajectory so far, ending at the current point.
