@@ -639,3 +639,59 @@ fn a_bead_held_on_a_ring_by_two_relays_keeps_its_phase() {
         traj.last.x
     );
 }
+
+hybrid::model! {
+    /// Two relays whose drifts ramp up, `x' = −sign(x) + ax t`, `y' = −sign(y) + ay t`, and a
+    /// clock `z`.
+    model Ramps {
+        param ax: f64 = 1.0;
+        param ay: f64 = 0.5;
+        state x, y, z;
+        surface sx = x;
+        surface sy = y;
+        mode NN where sx < 0, sy < 0 { d(x) = 1.0 + ax * t; d(y) = 1.0 + ay * t; d(z) = 1.0; }
+        mode PN where sx > 0, sy < 0 { d(x) = -1.0 + ax * t; d(y) = 1.0 + ay * t; d(z) = 1.0; }
+        mode NP where sx < 0, sy > 0 { d(x) = 1.0 + ax * t; d(y) = -1.0 + ay * t; d(z) = 1.0; }
+        mode PP where sx > 0, sy > 0 { d(x) = -1.0 + ax * t; d(y) = -1.0 + ay * t; d(z) = 1.0; }
+    }
+}
+
+/// Two relays with ramping drifts from `(0.3, −0.2)`: `y` reaches its surface at
+/// `−1/ay + √(1/ay² + 0.4/ay)`, `x` at `1 − √0.4`, and each holds while its drift stays below 1,
+/// then leaves tangentially, `x = ax (t − 1/ax)²/2` after `1/ax`, likewise `y`. With
+/// `ay = ½` the relays let go at `t = 1` and `2`, one after the other; with `ay = 1` both at
+/// `t = 1`, a tangential exit from the corner in which every leaving field's normal
+/// components vanish at the exit itself (before, `Error::IntersectionSliding`: the
+/// first-order signs showed no way out; now the fields a probe step on decide). At `t = 3`:
+/// `(2, (3 − 1/ay)² ay/2)`.
+#[test]
+fn relays_that_let_go_together_or_in_turn_leave_the_corner_tangentially() {
+    for (ay, ends) in [(0.5, vec![1.0, 2.0]), (1.0, vec![1.0, 1.0])] {
+        let r = Ramps {
+            ay,
+            ..Ramps::default()
+        };
+        for tol in [1e-6, 1e-10] {
+            let opts = Options {
+                rtol: tol,
+                atol: tol,
+                ..Options::default()
+            };
+            let x0 = State::<3>::new(0.3, -0.2, 0.0);
+            let traj = simulate(&r, RampsMode::PN, 0.0, x0, 3.0, &opts).unwrap();
+            let kinds: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();
+            use EventKind::{SlidingEnd as End, SlidingStart as Start};
+            assert_eq!(kinds, [(Start, 1), (Start, 0), (End, 0), (End, 1)]);
+            let times: Vec<f64> = traj.events.iter().map(|e| e.t).collect();
+            let y_on = -1.0 / ay + (1.0 / (ay * ay) + 0.4 / ay).sqrt();
+            let expected = [y_on, 1.0 - 0.4f64.sqrt(), ends[0], ends[1]];
+            for (t, e) in times.iter().zip(expected) {
+                assert!((t - e).abs() < 1e-8, "{times:?} vs {expected:?}");
+            }
+            let y3 = ay * (3.0 - 1.0 / ay).powi(2) / 2.0;
+            assert_eq!(traj.last.motion, Motion::Mode(RampsMode::PP));
+            let want = State::<3>::new(2.0, y3, 3.0);
+            assert!((traj.last.x - want).amax() < 1e-9, "{}", traj.last.x);
+        }
+    }
+}

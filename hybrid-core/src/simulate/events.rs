@@ -731,6 +731,36 @@ where
         Ok(mean.abs() <= 1e-6 * (1.0 + v.amax()).powi(2) * delta || mean * f64::from(side) > 0.0)
     }
 
+    /// [`Corner::leave`] for the corner of the two-surface intersection `motion` at the end
+    /// of its probe step `δ` along it, `(t + δ, x + δ v)`, where at the current point the
+    /// first-order signs leave no motion: at a tangential exit from the corner (several relays
+    /// losing hold at one instant) the normal components of the fields that leave vanish
+    /// there, and their trend decides. `None` where none leaves there either, or where the
+    /// model fails at the probe point (off the trajectory).
+    ///
+    /// [`Corner::leave`]: crate::intersection::Corner::leave
+    fn leave_ahead(
+        &mut self,
+        motion: Motion<Md::Mode>,
+        except: Option<Leave>,
+    ) -> Result<Option<Leave>, Error> {
+        let Motion::Intersection {
+            surfaces, modes, ..
+        } = motion
+        else {
+            return Ok(None);
+        };
+        let (t, x) = (self.t, self.x);
+        let v = motion_velocity(self.model, motion, t, &x, &mut self.stats)?;
+        let delta = probe_step(&x, &v);
+        let (t, x) = (t + delta, x + v * delta);
+        Ok(
+            intersection_point(self.model, &surfaces, 2, &modes, t, &x, &mut self.stats)
+                .ok()
+                .and_then(|c| c.leave(except)),
+        )
+    }
+
     /// Ends the sliding motion because exit function `k` reached zero. The caller has
     /// projected the state onto the sliding surface.
     pub(super) fn end_sliding(&mut self, k: usize) -> Result<(), Error> {
@@ -806,7 +836,11 @@ where
                             j: o,
                             positive: side == 1,
                         });
-                        let Some(leave) = c.leave(except) else {
+                        let leave = match c.leave(except) {
+                            Some(leave) => Some(leave),
+                            None => self.leave_ahead(before, except)?,
+                        };
+                        let Some(leave) = leave else {
                             let reason = "no motion leaving the corner is consistent with the \
                                           fields around it";
                             return Err(self.intersection_sliding(&surfaces[..2], reason));
