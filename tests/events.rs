@@ -95,7 +95,7 @@ fn ball_schedule(g: f64, e: f64, x0: f64, n: usize) -> Vec<(f64, f64)> {
 }
 
 #[test]
-fn bouncing_ball_bounces_and_apexes_match_closed_form_and_zeno_is_reported() {
+fn bouncing_ball_bounces_and_apexes_match_closed_form_and_comes_to_rest() {
     let (g, e) = (9.81, 0.8);
     let ball = BouncingBall { g, e, rest: false };
     let opts = Options::default();
@@ -114,20 +114,13 @@ fn bouncing_ball_bounces_and_apexes_match_closed_form_and_zeno_is_reported() {
     // Zeno time: t₁ (1 + 2e/(1 − e)), t₁ = √(2x₀/g).
     let t1 = (2.0 / g).sqrt();
     let tz = t1 * (1.0 + 2.0 * e / (1.0 - e));
-    match traj.termination {
-        Termination::Zeno {
-            time,
-            surface,
-            mode,
-            ..
-        } => {
-            assert!((time - tz).abs() < 1e-8, "zeno {time} vs {tz}");
-            assert_eq!((surface, mode), (0, Ball::Flight));
-        }
-        other => panic!("expected Zeno, got {other:?}"),
-    }
-    assert_eq!(traj.events.last().unwrap().kind, EventKind::Zeno);
-    assert!(traj.last.t < tz);
+    // Without a `zeno` clause the impacts accumulate into contact: resting on the floor from
+    // the accumulation point on.
+    assert_eq!(traj.termination, Termination::Completed);
+    let zeno = traj.events_of(EventKind::Zeno).next().unwrap();
+    assert!((zeno.t - tz).abs() < 1e-10, "zeno {} vs {tz}", zeno.t);
+    assert!(matches!(zeno.after, hybrid::Motion::Constrained { .. }));
+    assert!(traj.last.x.amax() < 1e-12, "{}", traj.last.x);
     // The sampled apex heights (accepted steps) never exceed the energy bound.
     for s in &traj.steps {
         let energy = 0.5 * s.x[1] * s.x[1] + g * s.x[0];

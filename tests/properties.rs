@@ -37,7 +37,8 @@ proptest! {
     }
 
     /// A ball dropped from a random height with a random restitution bounces at the
-    /// closed-form times, and the run either ends at the Zeno time or rests past it.
+    /// closed-form times and rests on the floor past the Zeno time: by its `zeno` clause, or
+    /// without one as the contact the accumulating impacts become, from the Zeno time itself.
     #[test]
     fn ball_bounces_and_zeno(h0 in 0.1f64..5.0, e in 0.3f64..0.9, rest in any::<bool>()) {
         let g = 9.81;
@@ -53,17 +54,13 @@ proptest! {
             t += 2.0 * v / g;
             v *= e;
         }
-        match traj.termination {
-            Termination::Zeno { time, .. } => {
-                prop_assert!(!rest);
-                prop_assert!((time - tz).abs() < 1e-6 * tz, "zeno {} vs {}", time, tz);
-            }
-            Termination::Completed => {
-                prop_assert!(rest);
-                prop_assert_eq!(traj.last.x, vector![0.0, 0.0]);
-            }
-            // Only the trajectory of an `Err` ends so.
-            Termination::Failed => prop_assert!(false, "failed trajectory in Ok"),
+        prop_assert_eq!(traj.termination, Termination::Completed);
+        let zeno = traj.events_of(EventKind::Zeno).next().unwrap();
+        prop_assert!((zeno.t - tz).abs() < 1e-6 * tz, "zeno {} vs {}", zeno.t, tz);
+        if rest {
+            prop_assert_eq!(traj.last.x, vector![0.0, 0.0]);
+        } else {
+            prop_assert!(traj.last.x.amax() < 1e-12, "{}", traj.last.x);
         }
     }
 }

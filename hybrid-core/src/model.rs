@@ -255,6 +255,23 @@ pub trait Model<const N: usize, const S: usize> {
         x: &State<N>,
     ) -> Transition<Self::Mode, N>;
 
+    /// The direction in which the jump of `mode` on guard `i` changes the state at `(t, x)`
+    /// (an impact law's direction: for Newton's law on a velocity, along that velocity), for
+    /// the contact motion `f + μ d` that follows an impact whose field presses on into the
+    /// guard (see the crate docs). `None` (the default) lets the engine take it from the
+    /// reset: the change `R(x̃) − x̃` at a point `x̃` the flow reaches just past the guard.
+    /// Declare it where that change does not show it (a reset that also moves other states).
+    fn impact_direction(
+        &self,
+        mode: Self::Mode,
+        i: usize,
+        t: f64,
+        x: &State<N>,
+    ) -> Option<State<N>> {
+        let _ = (mode, i, t, x);
+        None
+    }
+
     /// What happens at a Zeno point: events of `mode` on surface `i` accumulate at time `t`,
     /// where the state is (approximately) `x`. Return the mode and state with which the
     /// simulation continues past the accumulation point (a ball at rest on the floor), or

@@ -11,18 +11,25 @@
 //! while both fields push into the surface; `r` reaches 1 where `fαn = 0` (α becomes tangent
 //! and the motion continues in α) and 0 where `fβn = 0` (it continues in β).
 //!
-//! **Constrained sliding** after a jump: when the reset `R` of a guard maps the state to itself
-//! and the mode's field `f` presses into the guard, the naive simulation alternates a flow
-//! step with a reset. Its limit as the step goes to zero is the flow of
+//! **Contact** (constrained sliding) after a jump: when the reset `R` of a guard maps the
+//! state to itself and the mode's field `f` presses into the guard, the state stays on the
+//! guard and moves with
 //!
 //! ```text
-//! v = d/dτ R(t + τ, x + τ f)|τ=0 = ∂R/∂t + DR · f,
+//! v = f + μ d,
 //! ```
 //!
-//! evaluated here by the central difference `(R(t+δ, x+δf) − R(t−δ, x−δf)) / 2δ`,
-//! `δ = ε^{1/3}(1+‖x‖∞)/(1+‖f‖∞)`. For an inelastic contact `R` sets a velocity to that of the
-//! surface it touches, and `v` is the constrained motion of the two bodies together. The motion
-//! lasts while `f` keeps pressing into the guard.
+//! `d` the **impact direction**, in which the reset changes the state (for Newton's law
+//! `v⁺ = c' − e (v⁻ − c')` on a velocity, along that velocity; found as the largest column
+//! of `DR − I`, or declared by [`Model::impact_direction`]), and `μ` the multiplier that keeps the contact: for a
+//! first-order contact (the field crosses the guard at a rate) `dh/dt = 0` along `v`,
+//! `μ = −r_f / (∇h · d)`; for a second-order one (a position-level contact, `h = dh/dt = 0`)
+//! `d²h/dt² = 0` along `v`, `μ = −D_f r / D_d r`, with `r = dh/dt|f` the rate and `D_w` its
+//! derivative along `w`, by central differences of the rate (`τ` of [`rate_step`]). The
+//! motion is the same for every restitution `e`: `R` only supplies `d`. It lasts while `f`
+//! keeps pressing into the guard (`μ` keeps its sign), which the exit function
+//! `direction · r_f` (first order) or `direction · D_f r` (second order) watches: its zero is
+//! where the contact force vanishes (lift-off).
 
 use crate::error::{At, Error, SurfaceRef};
 use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
@@ -415,23 +422,171 @@ where
     }
 }
 
-/// The flow-then-reset velocity `∂R/∂t + DR · f` of a constrained sliding motion.
-pub(crate) fn constrained_velocity<Md, const N: usize, const S: usize>(
+/// The time step `τ = ε^{1/4} min(1, (1+‖x‖∞)/(1+‖f‖∞))` of the differences of a rate along
+/// a field `f` at `x`: a time of the field's own scale, at most `ε^{1/4}` (so that a geometry
+/// offset far from the origin does not stretch it). With an exact rate its rounding is
+/// `ε |r| / τ`; with the default difference quotient of `h` it is `ε |h| / (τ δ)`, below the
+/// `10⁻⁶` that decisions at a surface allow.
+pub(crate) fn rate_step<const N: usize>(x: &State<N>, f: &State<N>) -> f64 {
+    EPS_QUARTER * ((1.0 + x.amax()) / (1.0 + f.amax())).min(1.0)
+}
+
+/// The derivative `D_w r` of the rate `r = dh_i/dt|f_mode` along `w` (with `∂/∂t` weighted by
+/// `dt`, 1 for a flow, 0 for a direction in the state): `(r(t + τ dt, x + τ w) − r(t − τ dt,
+/// x − τ w)) / 2τ`.
+#[allow(clippy::too_many_arguments)]
+fn rate_along<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    i: usize,
+    (t, dt): (f64, f64),
+    x: &State<N>,
+    w: &State<N>,
+    tau: f64,
+    stats: &mut Stats,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    let mut r = [0.0; 2];
+    for (ri, s) in r.iter_mut().zip([tau, -tau]) {
+        let (tt, xx) = (t + s * dt, x + w * s);
+        let f = mode_field(model, mode, tt, &xx, stats)?;
+        *ri = rate(model, mode, i, tt, &xx, &f, stats)?;
+    }
+    Ok((r[0] - r[1]) / (2.0 * tau))
+}
+
+/// `d²h_i/dt²` along the flow of `mode` at `(t, x)` (`f` its field there): the derivative of
+/// the rate along the flow, `D_f r`, by Richardson's extrapolation of central differences of
+/// the rate, `(4 D_τ − D_{2τ})/3` ([`rate_step`]; truncation `O(τ⁴)`). Decides contacts of
+/// second order, and is the exit function of one: its sign changes where the contact force
+/// vanishes (lift-off).
+pub(crate) fn rate_change<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+    stats: &mut Stats,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    let tau = rate_step(x, f);
+    let near = rate_along(model, mode, i, (t, 1.0), x, f, tau, stats)?;
+    let far = rate_along(model, mode, i, (t, 1.0), x, f, 2.0 * tau, stats)?;
+    let c = (4.0 * near - far) / 3.0;
+    if c.is_finite() {
+        Ok(c)
+    } else {
+        Err(non_finite_surface(model, i, &Motion::Mode(mode), t, x))
+    }
+}
+
+/// The impact direction `d` of the jump of `mode` on guard `surface` in `direction` at
+/// `(t, x)`, for a contact of order `order` (max-norm 1): the model's own
+/// ([`Model::impact_direction`]), else, among the columns of `DR − I` (the change the reset
+/// `R` makes per unit change of one state, `[R(x + εeⱼ) − x − εeⱼ − (R(x) − x)] / ε`,
+/// `ε = ε^{1/3}(1 + |xⱼ|)`), the one that moves the contact's constraint most: `h` for a
+/// first-order contact, its rate for a second-order one (a reset that also puts a position
+/// back on the guard has a column for that position, which does not act on the rate). An
+/// impact law acts on the states it resets whatever the approach; a probe along the flow
+/// would see no change where the contact force vanishes. `None` where the reset changes
+/// nothing that moves the constraint.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn impact_direction<Md, const N: usize, const S: usize>(
     model: &Md,
     mode: Md::Mode,
     surface: usize,
     direction: Direction,
+    order: u8,
     t: f64,
     x: &State<N>,
-    f: &State<N>,
-) -> Result<State<N>, Error>
+    stats: &mut Stats,
+) -> Result<Option<State<N>>, Error>
 where
     Md: Model<N, S>,
 {
-    let delta = EPS_CBRT * (1.0 + x.amax()) / (1.0 + f.amax());
-    let plus = reset(model, mode, surface, direction, t + delta, &(x + f * delta))?;
-    let minus = reset(model, mode, surface, direction, t - delta, &(x - f * delta))?;
-    Ok((plus - minus) / (2.0 * delta))
+    let unit = |d: State<N>| {
+        let n = d.amax();
+        (n > 0.0 && n.is_finite()).then(|| d / n)
+    };
+    if let Some(d) = model.impact_direction(mode, surface, t, x) {
+        return Ok(unit(d));
+    }
+    let f = mode_field(model, mode, t, x, stats)?;
+    let r0 = rate(model, mode, surface, t, x, &f, stats)?;
+    let h_t = rate(model, mode, surface, t, x, &State::zeros(), stats)?;
+    let tau = rate_step(x, &f);
+    let base = reset(model, mode, surface, direction, t, x)? - x;
+    let mut best: Option<(f64, State<N>)> = None;
+    for j in 0..N {
+        let eps = EPS_CBRT * (1.0 + x[j].abs());
+        let mut xj = *x;
+        xj[j] += eps;
+        let Some(col) = unit((reset(model, mode, surface, direction, t, &xj)? - xj - base) / eps)
+        else {
+            continue;
+        };
+        let acts = if order == 2 {
+            let xc = x + col * tau;
+            let fc = mode_field(model, mode, t, &xc, stats)?;
+            (rate(model, mode, surface, t, &xc, &fc, stats)? - r0) / tau
+        } else {
+            rate(model, mode, surface, t, x, &col, stats)? - h_t
+        };
+        if acts.is_finite() && best.is_none_or(|(a, _)| acts.abs() > a) {
+            best = Some((acts.abs(), col));
+        }
+    }
+    Ok(best.filter(|&(a, _)| a > 0.0).map(|(_, d)| d))
+}
+
+/// The contact velocity `v = f + μ d` of a constrained motion of contact order `order` on
+/// guard `surface` (module docs), `f` the field of `mode` at `(t, x)`, with the impact
+/// direction `d` and, for a second-order contact, `D_d r` (for the projection).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    surface: usize,
+    direction: Direction,
+    order: u8,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+    stats: &mut Stats,
+) -> Result<(State<N>, State<N>, f64), Error>
+where
+    Md: Model<N, S>,
+{
+    let motion = Motion::Constrained {
+        surface,
+        mode,
+        direction: direction.sign() as i8,
+        order,
+    };
+    let no_direction = || Error::NonFiniteField(at(model, t, &motion, x));
+    let d = impact_direction(model, mode, surface, direction, order, t, x, stats)?
+        .ok_or_else(no_direction)?;
+    let (push, along_d) = if order == 2 {
+        let push = rate_change(model, mode, surface, t, x, f, stats)?;
+        let tau = rate_step(x, f);
+        let along_d = rate_along(model, mode, surface, (t, 0.0), x, &d, tau, stats)?;
+        (push, along_d)
+    } else {
+        let push = rate(model, mode, surface, t, x, f, stats)?;
+        let zero = rate(model, mode, surface, t, x, &State::zeros(), stats)?;
+        (push, rate(model, mode, surface, t, x, &d, stats)? - zero)
+    };
+    let v = f - d * (push / along_d);
+    if v.iter().all(|c| c.is_finite()) {
+        Ok((v, d, along_d))
+    } else {
+        Err(no_direction())
+    }
 }
 
 /// The velocity of any motion at `(t, x)`, with the Filippov point it was built from (for
@@ -472,15 +627,12 @@ where
             surface,
             mode,
             direction,
-            ..
+            order,
         } => {
             let f = mode_field(model, mode, t, x, stats)?;
-            let v = constrained_velocity(model, mode, surface, direction_of(direction), t, x, &f)?;
-            if v.iter().all(|c| c.is_finite()) {
-                Ok((v, None))
-            } else {
-                Err(Error::NonFiniteField(at(model, t, &motion, x)))
-            }
+            let d = direction_of(direction);
+            let (v, _, _) = contact_velocity(model, mode, surface, d, order, t, x, &f, stats)?;
+            Ok((v, None))
         }
     }
 }
@@ -555,7 +707,7 @@ pub(crate) fn direction_of(sign: i8) -> Direction {
 /// ones are `+∞`). Filippov: `[−s fαn, s fβn]` (α, β press into the surface), `s` the sign of
 /// `h` on α's side. On an intersection: `[λ₀, 1 − λ₀, λ₁, 1 − λ₁]` (see [`crate::intersection`]).
 /// Constrained: `[d · dh/dt|f]` for a first-order contact, `[d · d²h/dt²|f]` for a
-/// second-order one (the field presses into the guard in its direction `d`).
+/// second-order one ([`rate_change`]; the field presses into the guard in its direction `d`).
 pub(crate) fn exit_values<Md, const N: usize, const S: usize>(
     model: &Md,
     motion: Motion<Md::Mode>,
@@ -590,10 +742,10 @@ where
             direction,
             order,
         } => {
+            let f = mode_field(model, mode, t, x, stats)?;
             let r = if order == 2 {
-                curvature(model, mode, surface, t, x, stats)?
+                rate_change(model, mode, surface, t, x, &f, stats)?
             } else {
-                let f = mode_field(model, mode, t, x, stats)?;
                 rate(model, mode, surface, t, x, &f, stats)?
             };
             let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
@@ -603,10 +755,8 @@ where
     }
 }
 
-/// Second derivative of `h_i` along the flow of `mode`: `d²h/dt²` at `(t, x)`, by the central
-/// second difference `(h(φ(δ)) − 2h(x) + h(φ(−δ)))/δ²` on the flow `φ` of the field, taken by
-/// one classic RK4 step each way, `δ = ε^{1/4}(1+‖x‖∞)/(1+‖f‖∞)`. Truncation error `O(δ²)`
-/// (about `1e-8` relative), rounding `ε |h|/δ²`.
+/// Second derivative of `h_i` along the flow of `mode`: `d²h/dt²` at `(t, x)`
+/// ([`rate_change`]).
 pub(crate) fn curvature<Md, const N: usize, const S: usize>(
     model: &Md,
     mode: Md::Mode,
@@ -619,19 +769,7 @@ where
     Md: Model<N, S>,
 {
     let f = mode_field(model, mode, t, x, stats)?;
-    let delta = probe_step(x, &f);
-    let xp = flow(model, mode, t, x, &f, delta, stats)?;
-    let xm = flow(model, mode, t, x, &f, -delta, stats)?;
-    stats.surface_evaluations += 3;
-    let h0 = model.surface(i, t, x);
-    let hp = model.surface(i, t + delta, &xp);
-    let hm = model.surface(i, t - delta, &xm);
-    let c = (hp - 2.0 * h0 + hm) / (delta * delta);
-    if c.is_finite() {
-        Ok(c)
-    } else {
-        Err(non_finite_surface(model, i, &Motion::Mode(mode), t, x))
-    }
+    rate_change(model, mode, i, t, x, &f, stats)
 }
 
 /// The probe step `δ = ε^{1/4}(1+‖x‖∞)/(1+‖f‖∞)` of the second-order tests at a surface.

@@ -10,8 +10,9 @@ use crate::intersection::{
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
-    direction_of, exit_values, filippov_eval, gradient, known_exits, motion_eval, motion_velocity,
-    probe_step, rate, reset, two_fold, Exits, FilippovEnd, StageEnd, TWO_FOLD,
+    contact_velocity, direction_of, exit_values, filippov_eval, gradient, known_exits, mode_field,
+    motion_eval, motion_velocity, probe_step, rate, two_fold, Exits, FilippovEnd, StageEnd,
+    TWO_FOLD,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -583,10 +584,9 @@ where
     /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
     /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
     /// state then keeps its velocity, first-same-as-last); on an intersection the orthogonal
-    /// Newton step onto all its surfaces ([`onto_surfaces`], skipped likewise); for
-    /// constrained sliding a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) followed
-    /// by the reset (`x ← R(t, x)`), which puts the state back on the constraint the reset
-    /// enforces.
+    /// Newton step onto all its surfaces ([`onto_surfaces`], skipped likewise); for a contact
+    /// a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) and, at second order, one
+    /// along the impact direction onto `dh/dt = 0` (`x ← x − d r / D_d r`).
     ///
     /// `known`, when given, is the surface value and the Filippov point already evaluated at the
     /// current state. The Newton step converges quadratically, so a second one is taken only if
@@ -671,7 +671,7 @@ where
                 surface,
                 mode,
                 direction,
-                ..
+                order,
             } => {
                 let hv = self.surface_here(surface)?;
                 if hv != 0.0 {
@@ -681,14 +681,19 @@ where
                         self.x -= g * (hv / g2);
                     }
                 }
-                self.x = reset(
-                    self.model,
-                    mode,
-                    surface,
-                    direction_of(direction),
-                    self.t,
-                    &self.x,
-                )?;
+                if order == 2 {
+                    // Back onto `dh/dt = 0` along the impact direction: `x ← x − d r / D_d r`.
+                    let (t, x, m) = (self.t, self.x, self.model);
+                    let f = mode_field(m, mode, t, &x, &mut self.stats)?;
+                    let r = rate(m, mode, surface, t, &x, &f, &mut self.stats)?;
+                    let dir = direction_of(direction);
+                    let (_, d, along_d) =
+                        contact_velocity(m, mode, surface, dir, 2, t, &x, &f, &mut self.stats)?;
+                    let dx = d * (r / along_d);
+                    if dx.iter().all(|v| v.is_finite()) {
+                        self.x -= dx;
+                    }
+                }
                 Ok(true)
             }
         }

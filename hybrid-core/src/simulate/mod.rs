@@ -22,7 +22,7 @@ use crate::intersection::{fold_step, FOLD_EXIT};
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
-    at, curvature, exits_at, filippov_stage, intersection_eval, mode_field, motion_eval,
+    at, curvature, exits_at, filippov_stage, gradient, intersection_eval, mode_field, motion_eval,
     motion_velocity, non_finite_surface, rate, rate_estimate, Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rhs, Rk4, Stepper};
@@ -339,6 +339,30 @@ where
     }
 }
 
+/// The jumps on one guard so far, for Zeno detection ([`Engine::check_zeno`]).
+#[derive(Clone, Copy, Debug)]
+struct Bounces {
+    /// Time of the last jump.
+    t: f64,
+    /// Interval before it.
+    dt: f64,
+    /// How many intervals in a row have shrunk.
+    shrinking: u32,
+    /// The rate `dh/dt` after the last jump (the rebound), for the ratio of two rebounds.
+    rebound: f64,
+}
+
+impl Default for Bounces {
+    fn default() -> Self {
+        Bounces {
+            t: f64::NAN,
+            dt: f64::NAN,
+            shrinking: 0,
+            rebound: f64::NAN,
+        }
+    }
+}
+
 /// A function watched for sign changes over a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Watched {
@@ -378,12 +402,15 @@ where
     events_at_instant: usize,
     /// Per surface: time of the last jump, the interval before it, and how many intervals in a
     /// row have shrunk.
-    zeno: [(f64, f64, u32); S],
+    zeno: [Bounces; S],
     termination: Termination<Md::Mode, N>,
     /// The last dense-output point of the current step, `(θ, x)`.
     dense_cache: Option<(f64, State<N>)>,
     /// Whether the current step is the retry of a step cut short at an event.
     retrying: bool,
+    /// The longest next step: the flight of a bounce that begins on a watched surface
+    /// ([`Engine::settle`]), whose return the step must not skip; `+∞` otherwise.
+    bounce: f64,
 }
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
@@ -420,10 +447,11 @@ where
             events: Vec::new(),
             instant: f64::NAN,
             events_at_instant: 0,
-            zeno: [(f64::NAN, f64::NAN, 0); S],
+            zeno: [Bounces::default(); S],
             termination: Termination::Completed,
             dense_cache: None,
             retrying: false,
+            bounce: f64::INFINITY,
         }
     }
 
@@ -542,7 +570,7 @@ where
                 continue;
             }
             let remaining = self.t_end - self.t;
-            let mut h_try = h.min(self.opt.h_max).min(remaining);
+            let mut h_try = h.min(self.opt.h_max).min(remaining).min(self.bounce);
             if remaining - h_try <= self.time_tol(self.t_end) {
                 h_try = remaining;
             }
@@ -640,6 +668,7 @@ where
             } else {
                 t + h_try
             };
+            self.bounce = f64::INFINITY;
             match self.advance(t1, h_try, x1, end)? {
                 Next::Done => {}
                 Next::Retry(fraction) => {
@@ -765,14 +794,26 @@ where
     }
 
     /// Samples the requested output times in `(t, t_new]` (or `[t, t_new]` at the start).
+    /// Records the output samples up to `t_new` from the dense output `state_at`. In a contact
+    /// each sample is put back on the guard by a Newton step along its gradient, as the step
+    /// ends are (the dense output is off it by the interpolation's error).
     fn emit_outputs(&mut self, t_new: f64, state_at: impl Fn(&St, f64) -> State<N>) {
         while let Some(&to) = self.opt.output_times.get(self.next_output) {
             if to > t_new {
                 break;
             }
+            let mut x = state_at(&self.stepper, to);
+            if let Motion::Constrained { surface, .. } = self.motion {
+                let hv = self.model.surface(surface, to, &x);
+                let g = gradient(self.model, surface, to, &x, &mut self.stats);
+                let g2 = g.norm_squared();
+                if hv.is_finite() && g2 > 0.0 && g2.is_finite() {
+                    x -= g * (hv / g2);
+                }
+            }
             self.outputs.push(Sample {
                 t: to,
-                x: state_at(&self.stepper, to),
+                x,
                 motion: self.motion,
             });
             self.next_output += 1;

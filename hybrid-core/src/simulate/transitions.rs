@@ -2,12 +2,15 @@
 //! (and the constrained sliding a chain of them becomes), Zeno, the event log, and settling the
 //! state on the surfaces it sits on.
 
-use super::Engine;
+use super::{Bounces, Engine};
 use crate::error::{ChainLink, Error, SurfaceRef};
 use crate::intersection::{corner_point, corner_side, Leave, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
-use crate::sliding::{at, exit_values, flow, mode_field, motion_velocity, probe_step, rate};
+use crate::sliding::{
+    at, contact_velocity, curvature, exit_values, flow, gradient, mode_field, motion_velocity,
+    probe_step, rate, rate_change,
+};
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{Event, EventKind, Motion, Termination};
 
@@ -32,6 +35,20 @@ where
     Md: Model<N, S>,
     St: Stepper<N>,
 {
+    /// A state on watched surface `i` leaving it at the rate `r` in mode `m`, whose curvature
+    /// brings it back (a rebound under a field that presses into the guard): the return comes
+    /// after the flight `2|r/κ|`, and a step that started exactly on the surface would not see
+    /// a return and a second departure inside it (the dense output leaves the surface, comes
+    /// back and goes on past it). The next step is bounded by that flight.
+    fn bound_bounce(&mut self, m: Md::Mode, i: usize, r: f64) -> Result<(), Error> {
+        let kappa = curvature(self.model, m, i, self.t, &self.x, &mut self.stats)?;
+        if kappa * r < 0.0 {
+            let flight = 2.0 * (r / kappa).abs();
+            self.bounce = self.bounce.min(flight.max(self.time_tol(self.t)));
+        }
+        Ok(())
+    }
+
     /// Applies, in index order, the crossings a step without located events leaves for its
     /// end: every watched surface whose sign at the current point is opposite to the side
     /// recorded for it (the surfaces slid along are not watched). Returns whether it applied
@@ -106,7 +123,7 @@ where
                     self.x = state;
                     let _ = self.project(None)?;
                     self.log(i, EventKind::Jump, before)?;
-                    return self.check_zeno(i, mode);
+                    return self.check_zeno(i, d, mode);
                 }
             }
             let before = self.motion;
@@ -489,10 +506,15 @@ where
             });
         }
         let before = self.motion;
-        if self.opt.sliding != SlidingMethod::Off && mode == m && self.is_fixed_point(&state) {
-            // The reset would change nothing and the field presses on into the guard: the
-            // chain of jumps is a sliding motion along the guard.
-            let pressing = self.contact(m, i)?.filter(|&(dir, _)| dir == d);
+        if self.opt.sliding != SlidingMethod::Off && mode == m {
+            // The field presses on into the guard and the reset changes nothing (or the
+            // approach's rate is below its own resolution, a contact of second order: the
+            // rebounds are too small to resolve and accumulate at once): the chain of jumps is
+            // the contact motion along the guard.
+            let fixed = self.is_fixed_point(&state);
+            let pressing = self
+                .contact(m, i)?
+                .filter(|&(dir, order)| dir == d && (fixed || order == 2));
             let chain = match pressing {
                 Some((_, order)) => self.chains(m, i, d, order)?.then_some(order),
                 None => None,
@@ -506,21 +528,37 @@ where
                 };
                 self.sides[i] = -d.sign() as i8;
                 self.x = state;
+                if !fixed {
+                    let _ = self.project(None)?;
+                }
                 return self.log(i, EventKind::SlidingStart, before);
             }
         }
         self.sides[i] = self.side_after_reset(i, d, (m, mode), &state)?;
         self.x = state;
+        if self.sides[i] == 0 {
+            // In the guard's zero band with a new rate: the reset meant to land on the guard,
+            // and is past it by the location's residue at the approach's rate. On it, `settle`
+            // sees the contact that follows, if the field presses on (a state left behind the
+            // guard with a rebound of zero would fall through it unseen).
+            let hv = self.surface_here(i)?;
+            let g = gradient(self.model, i, self.t, &self.x, &mut self.stats);
+            let g2 = g.norm_squared();
+            if hv != 0.0 && g2 > 0.0 && g2.is_finite() {
+                self.x -= g * (hv / g2);
+            }
+        }
         self.motion = Motion::Mode(mode);
         self.log(i, EventKind::Jump, before)?;
-        self.check_zeno(i, mode)
+        self.check_zeno(i, d, mode)
     }
 
     /// The side of guard `i` after a jump from mode `m` that crossed it in direction `d` and
     /// reset the state to `state` in `mode`.
     ///
     /// A crossing that fired is consumed: a reset that leaves the guard's value in its zero
-    /// band ([`on_surface`]) and its rate `dh/dt` as it was (the new mode's field at the reset
+    /// band ([`on_surface`], at the larger of the rates before and after the jump: the
+    /// crossing was located at the approach's rate) and its rate `dh/dt` as it was (the new mode's field at the reset
     /// state moves `h` as the old one did at the crossing, within `10⁻⁶` of the rate) counts as
     /// past the guard (`d`'s side), so the guard fires again only after the state has returned
     /// to the side it came from: a counter `n ← n + 1` on `x = 0` counts each crossing once. A
@@ -547,9 +585,11 @@ where
         let hr = self.surface(i, t, state)?;
         let f = mode_field(self.model, mode, t, state, &mut self.stats)?;
         let r = rate(self.model, mode, i, t, state, &f, &mut self.stats)?;
-        if on_surface(hr, r, self.time_tol(t), state) {
-            let f0 = mode_field(self.model, m, t, &x, &mut self.stats)?;
-            let r0 = rate(self.model, m, i, t, &x, &f0, &mut self.stats)?;
+        let f0 = mode_field(self.model, m, t, &x, &mut self.stats)?;
+        let r0 = rate(self.model, m, i, t, &x, &f0, &mut self.stats)?;
+        // The crossing was located to the event tolerance at the approach's rate `r0`: the
+        // reset state is that far past the guard at most, whatever the rebound's rate.
+        if on_surface(hr, r.abs().max(r0.abs()), self.time_tol(t), state) {
             let unchanged = (r - r0).abs() <= 1e-6 * r0.abs().max(r.abs());
             return Ok(if unchanged { past } else { 0 });
         }
@@ -572,10 +612,13 @@ where
 
     /// Whether flowing with `mode` and resetting, over and over, holds the state on guard `i`:
     /// the flow leaves the surface at contact order `order` (`h ∝ δ` for order 1, `h ∝ δ²` with
-    /// `dh/dt ∝ δ` for order 2) and the reset undoes that departure — it brings `h` back for
-    /// order 1, or cancels `dh/dt` for order 2 — to at most half, at the probe step `δ` after
-    /// which the reset is applied. A reset that leaves the departure alone (an identity, for instance)
-    /// lets the state pass through the guard instead.
+    /// `dh/dt ∝ δ` for order 2), and the reset, applied after the probe step `δ`, turns that
+    /// departure back without enlarging it — `h` (order 1) or `dh/dt` (order 2) after the reset
+    /// is zero or of the other sign, and no larger: a restitution `e ∈ [0, 1]` — or at least
+    /// halves it on the same side (a projection that leaves a residue). The bounces
+    /// then shrink by `e` each time and accumulate at once: the limit is the contact. A reset
+    /// that leaves the departure alone (an identity, for instance), or one that enlarges it,
+    /// lets the state leave the guard instead.
     pub(super) fn chains(
         &mut self,
         mode: Md::Mode,
@@ -592,32 +635,81 @@ where
             Transition::Jump { mode: m2, state } if m2 == mode => state,
             _ => return Ok(false),
         };
-        if order == 1 {
-            let free = self.surface(i, tf, &xf)?;
-            let reset = self.surface(i, tf, &xr)?;
-            Ok(reset.abs() <= 0.5 * free.abs())
+        let (free, reset) = if order == 1 {
+            (self.surface(i, tf, &xf)?, self.surface(i, tf, &xr)?)
         } else {
             let ff = mode_field(self.model, mode, tf, &xf, &mut self.stats)?;
             let fr = mode_field(self.model, mode, tf, &xr, &mut self.stats)?;
             let free = rate(self.model, mode, i, tf, &xf, &ff, &mut self.stats)?;
-            let reset = rate(self.model, mode, i, tf, &xr, &fr, &mut self.stats)?;
-            Ok(reset.abs() <= 0.5 * free.abs())
-        }
+            (
+                free,
+                rate(self.model, mode, i, tf, &xr, &fr, &mut self.stats)?,
+            )
+        };
+        // Turned back with `e ≤ 1` (up to rounding of the probe), or at least halved on the
+        // same side (a projection's residue).
+        let turned = reset * free <= 0.0 && reset.abs() <= free.abs() * (1.0 + 1e-6);
+        Ok(free != 0.0 && (turned || reset.abs() <= 0.5 * free.abs()))
     }
 
-    /// Zeno detection: the intervals between jumps on surface `i` shrink (three in a row) and
-    /// fall below `zeno_interval · max(1, |t|)`. The accumulation time of the geometric series
-    /// with ratio `q = Δₖ/Δₖ₋₁` is `t + Δₖ q/(1 − q)`.
-    pub(super) fn check_zeno(&mut self, i: usize, mode: Md::Mode) -> Result<(), Error> {
-        let (last_t, last_dt, shrinking) = self.zeno[i];
-        let dt = self.t - last_t;
-        let shrinking = if dt < last_dt { shrinking + 1 } else { 0 };
-        self.zeno[i] = (self.t, dt, shrinking);
-        if !(shrinking >= 3 && dt < self.opt.zeno_interval * self.t.abs().max(1.0)) {
+    /// Zeno detection after a jump on guard `i` (crossed in direction `d`) into `mode`: the
+    /// intervals between jumps shrink, three in a row, and fall below
+    /// `zeno_interval · max(1, |t|)`; or two in a row while the rebounds' heights `r⁺²/2|κ|` (`r⁺ = dh/dt` after
+    /// the jump, `κ = d²h/dt²` of the free flight, pressing back) fall to `10⁷ ε (1 + ‖x‖∞)`
+    /// (about `2e-9` of the state's size): the guard's value is a difference of numbers of the
+    /// state's size (a floor at height `H`), and an impact located at a rebound speed `r⁺` is
+    /// `ε ‖x‖/r⁺` off in time, which lower bounces would make dominate the estimate below.
+    ///
+    /// The accumulation time: where two rebounds give a ratio `q = r⁺ₖ/r⁺ₖ₋₁ < 1` (0 where
+    /// rounding turned the last one into the guard) and the flight presses back, from the
+    /// velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
+    /// flights `2 r⁺ qʲ/|κ|`, exact for a constant `κ`); otherwise from the intervals, the
+    /// geometric series `t + Δₖ q/(1 − q)`, `q = Δₖ/Δₖ₋₁`.
+    ///
+    /// There the model's `zeno` clause ([`Model::at_zeno`]) decides; without one, impacts
+    /// whose flight presses back into the guard continue as contact from the accumulation
+    /// point ([`Self::accumulate`]), the physical limit; otherwise the run ends with
+    /// [`Termination::Zeno`].
+    pub(super) fn check_zeno(
+        &mut self,
+        i: usize,
+        d: Direction,
+        mode: Md::Mode,
+    ) -> Result<(), Error> {
+        let last = self.zeno[i];
+        let dt = self.t - last.t;
+        let shrinking = if dt < last.dt { last.shrinking + 1 } else { 0 };
+        let (t, x) = (self.t, self.x);
+        let f = mode_field(self.model, mode, t, &x, &mut self.stats)?;
+        let rebound = rate(self.model, mode, i, t, &x, &f, &mut self.stats)?;
+        self.zeno[i] = Bounces {
+            t,
+            dt,
+            shrinking,
+            rebound,
+        };
+        if shrinking < 2 {
             return Ok(());
         }
-        let q = dt / last_dt;
-        let tz = self.t + dt * q / (1.0 - q);
+        let kappa = rate_change(self.model, mode, i, t, &x, &f, &mut self.stats)?;
+        // Two rebounds give the ratio; one that rounding turned into the guard counts as 0.
+        let q = rebound / last.rebound;
+        let presses_back = kappa * f64::from(d.sign()) > 0.0;
+        let flights =
+            (presses_back && q < 1.0).then(|| 2.0 * (rebound / kappa).abs() / (1.0 - q.max(0.0)));
+        let at_rounding =
+            rebound * rebound / (2.0 * kappa.abs()) <= 1e7 * f64::EPSILON * (1.0 + x.amax());
+        let small = shrinking >= 3 && dt < self.opt.zeno_interval * t.abs().max(1.0);
+        if !(small || (flights.is_some() && at_rounding)) {
+            return Ok(());
+        }
+        let tz = match flights {
+            Some(rest) => t + rest,
+            None => {
+                let q = dt / last.dt;
+                t + dt * q / (1.0 - q)
+            }
+        };
         let before = self.motion;
         match self.model.at_zeno(mode, i, tz, &self.x) {
             Some((m2, x2)) => {
@@ -631,7 +723,11 @@ where
                 self.x = x2;
                 self.motion = Motion::Mode(m2);
                 self.sides[i] = 0;
-                self.zeno[i] = (f64::NAN, f64::NAN, 0);
+                self.zeno[i] = Bounces::default();
+                self.log(i, EventKind::Zeno, before)
+            }
+            None if flights.is_some() && tz < self.t_end && self.accumulate(i, d, mode, tz)? => {
+                self.zeno[i] = Bounces::default();
                 self.log(i, EventKind::Zeno, before)
             }
             None => {
@@ -644,6 +740,43 @@ where
                 self.log(i, EventKind::Zeno, before)
             }
         }
+    }
+
+    /// Impacts of `mode` on guard `i` (crossed in direction `d`) that accumulate at `tz`
+    /// continue as contact there: the state moves to `tz` with the contact velocity (the
+    /// bounces in between are shorter than the integration resolves) and onto
+    /// `{h = 0, dh/dt = 0}`, and the contact motion of second order begins, if the free field
+    /// presses into the guard there. Returns whether it began.
+    fn accumulate(
+        &mut self,
+        i: usize,
+        d: Direction,
+        mode: Md::Mode,
+        tz: f64,
+    ) -> Result<bool, Error> {
+        let (t, x, motion) = (self.t, self.x, self.motion);
+        let contact = Motion::Constrained {
+            surface: i,
+            mode,
+            direction: d.sign() as i8,
+            order: 2,
+        };
+        let f = mode_field(self.model, mode, t, &x, &mut self.stats)?;
+        let Ok((v, _, _)) = contact_velocity(self.model, mode, i, d, 2, t, &x, &f, &mut self.stats)
+        else {
+            return Ok(false);
+        };
+        self.t = tz;
+        self.x = x + v * (tz - t);
+        self.motion = contact;
+        let _ = self.project(None)?;
+        let presses = exit_values(self.model, contact, self.t, &self.x, &mut self.stats)?[0] > 0.0;
+        if presses {
+            self.sides[i] = -d.sign() as i8;
+        } else {
+            (self.t, self.x, self.motion) = (t, x, motion);
+        }
+        Ok(presses)
     }
 
     /// [`Error::IntersectionSliding`] on `surfaces` for `reason`, at the current point.
@@ -796,7 +929,7 @@ where
             }
             // The direction the field moves h in: by its rate, or at a tangency by its
             // curvature (a contact of second order).
-            let Some((d, _)) = self.contact(m, i)? else {
+            let Some((d, order)) = self.contact(m, i)? else {
                 self.sides[i] = self.tangent_side(m, i, watch, hv);
                 i += 1;
                 continue;
@@ -804,6 +937,9 @@ where
             if !watch.admits(d) || self.sides[i] == d.sign() as i8 {
                 // Not an event, or the state has already passed the surface in `d`.
                 self.sides[i] = d.sign() as i8;
+                if order == 1 && watch.admits(d.reverse()) {
+                    self.bound_bounce(m, i, r)?;
+                }
                 i += 1;
                 continue;
             }
