@@ -183,8 +183,9 @@ proptest! {
     })]
 
     /// Followers on random cams (`a (1 − cos ωt)`, `a ∈ [0.01, 0.5]`, `ω ∈ [2, 20]`), with
-    /// random restitution `e ∈ [0, 0.95]` and starts above the cam: no step and no output
-    /// sample is below the cam by more than `1e-9`, and every run completes. Before, 134 of
+    /// random restitution `e ∈ [0, 0.95]` and starts above the cam, steps at most a quarter of
+    /// the cam's period: no step and no output sample is below the cam by more than `1e-9`,
+    /// and every run completes. Before, 134 of
     /// 300 such runs passed through the cam, by up to 19.
     #[test]
     fn a_follower_never_passes_through_its_cam(
@@ -192,7 +193,14 @@ proptest! {
         lift in 0.0f64..1.0, v0 in -2.0f64..2.0,
     ) {
         let f = Follower { a, w, e, ..Follower::default() };
-        let opts = Options { output_times: (0..=300).map(|k| f64::from(k) * 0.01).collect(), ..Options::default() };
+        // Free flights are parabolas, whose steps have no error to limit them; the README's
+        // guarantee covers crossings the quartic model of a step represents, and `h_max`
+        // (a quarter of the cam's period) keeps the cam within that.
+        let opts = Options {
+            output_times: (0..=300).map(|k| f64::from(k) * 0.01).collect(),
+            h_max: std::f64::consts::FRAC_PI_2 / w,
+            ..Options::default()
+        };
         let traj = simulate(&f, FollowerMode::Free, 0.0, State::<2>::new(lift, v0), 3.0, &opts);
         let traj = match traj {
             Ok(t) => t,

@@ -824,7 +824,7 @@ where
 /// Rate of `h_i` along `f` with an error estimate, for decisions at a surface: central
 /// differences with steps `δ` and `2δ` (`δ` as in [`Model::surface_rate`]); the estimate is
 /// `|r_δ − r_2δ|` (four times the `O(δ²)` truncation error of `r_δ`) plus the rounding
-/// `4ε max|h|/δ`. Evaluates `h` directly, so it is meaningful whatever `surface_rate` does.
+/// `4ε max(|h|, 1 + ‖x‖∞)/δ` (the terms of `h` are of the state's size where `h` is small). Evaluates `h` directly, so it is meaningful whatever `surface_rate` does.
 pub(crate) fn rate_estimate<Md, const N: usize, const S: usize>(
     model: &Md,
     i: usize,
@@ -842,6 +842,13 @@ where
     stats.surface_evaluations += 4;
     let r1 = (p1 - m1) / (2.0 * delta);
     let r2 = (p2 - m2) / (4.0 * delta);
-    let scale = p1.abs().max(m1.abs()).max(p2.abs()).max(m2.abs());
+    // The values' rounding is that of the terms they are differences of, of the state's size
+    // (`y − c(t)` near contact is small; `y` and `c` are not).
+    let scale = p1
+        .abs()
+        .max(m1.abs())
+        .max(p2.abs())
+        .max(m2.abs())
+        .max(1.0 + x.amax());
     (r1, (r1 - r2).abs() + 4.0 * f64::EPSILON * scale / delta)
 }

@@ -198,8 +198,12 @@ where
                 // past the surface: the crossing happens at the start.
                 return Ok(past.then_some(theta0));
             };
-            let mut found = None;
-            for j in 1..=k {
+            // A point past the surface inside the step after the excursion began (a dip the
+            // quartic model found) closes the bracket; otherwise the samples are searched.
+            let mut found = inside
+                .filter(|&(theta, _)| theta > pa)
+                .map(|(theta, g)| (pa, pg, theta, g));
+            for j in (1..=k).take_while(|_| found.is_none()) {
                 let theta = j as f64 / k as f64;
                 if theta <= pa {
                     continue;
@@ -479,10 +483,12 @@ where
             for i in 0..S {
                 let side = f64::from(self.sides[i]);
                 let (g0, g1) = (side * self.hs[i], side * h1[i]);
-                if watched[i] == Watch::Ignore || g0 <= 0.0 {
+                let (s0, s1) = (side * self.rates[i] * h, side * r1[i] * h);
+                // On the surface at the start and leaving it to its side (a rebound), a dip
+                // back past it inside the step is as possible as from the side itself.
+                if watched[i] == Watch::Ignore || g0 < 0.0 || (g0 == 0.0 && s0 <= 0.0) {
                     continue;
                 }
-                let (s0, s1) = (side * self.rates[i] * h, side * r1[i] * h);
                 match self.interior(i, h, side, [g0, g1, s0, s1])? {
                     Interior::Clear => {}
                     Interior::Past(theta, g) => dips[i] = Some((theta, g)),

@@ -660,9 +660,9 @@ where
     /// state's size (a floor at height `H`), and an impact located at a rebound speed `r⁺` is
     /// `ε ‖x‖/r⁺` off in time, which lower bounces would make dominate the estimate below.
     ///
-    /// The accumulation time: where two rebounds give a ratio `q = r⁺ₖ/r⁺ₖ₋₁ < 1` (0 where
-    /// rounding turned the last one into the guard) and the flight presses back, from the
-    /// velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
+    /// The accumulation time: where two rebounds give a ratio `q = r⁺ₖ/r⁺ₖ₋₁ ∈ (0, 1)` (or
+    /// rounding turned the last into the guard, `q < 0`, taken as 0) and the flight presses
+    /// back, from the velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
     /// flights `2 r⁺ qʲ/|κ|`, exact for a constant `κ`); otherwise from the intervals, the
     /// geometric series `t + Δₖ q/(1 − q)`, `q = Δₖ/Δₖ₋₁`.
     ///
@@ -692,11 +692,12 @@ where
             return Ok(());
         }
         let kappa = rate_change(self.model, mode, i, t, &x, &f, &mut self.stats)?;
-        // Two rebounds give the ratio; one that rounding turned into the guard counts as 0.
+        // Two rebounds give the ratio. A rebound of zero is a landing, which `settle` turns
+        // into contact; one that rounding turned into the guard (`q < 0`) ends the series.
         let q = rebound / last.rebound;
-        let presses_back = kappa * f64::from(d.sign()) > 0.0;
-        let flights =
-            (presses_back && q < 1.0).then(|| 2.0 * (rebound / kappa).abs() / (1.0 - q.max(0.0)));
+        let presses_back = kappa * d.sign() > 0.0;
+        let flights = (presses_back && q < 1.0 && q != 0.0)
+            .then(|| 2.0 * (rebound / kappa).abs() / (1.0 - q.max(0.0)));
         let at_rounding =
             rebound * rebound / (2.0 * kappa.abs()) <= 1e7 * f64::EPSILON * (1.0 + x.amax());
         let small = shrinking >= 3 && dt < self.opt.zeno_interval * t.abs().max(1.0);
@@ -745,8 +746,10 @@ where
     /// Impacts of `mode` on guard `i` (crossed in direction `d`) that accumulate at `tz`
     /// continue as contact there: the state moves to `tz` with the contact velocity (the
     /// bounces in between are shorter than the integration resolves) and onto
-    /// `{h = 0, dh/dt = 0}`, and the contact motion of second order begins, if the free field
-    /// presses into the guard there. Returns whether it began.
+    /// `{h = 0, dh/dt = 0}`, and the contact motion of second order begins where the free
+    /// field presses into the guard there; where it does not, the state leaves the guard at
+    /// once in `mode`, moving with it. Returns `false` where the contact velocity cannot be
+    /// formed (no impact direction), and the run ends at the Zeno point.
     fn accumulate(
         &mut self,
         i: usize,
@@ -754,7 +757,7 @@ where
         mode: Md::Mode,
         tz: f64,
     ) -> Result<bool, Error> {
-        let (t, x, motion) = (self.t, self.x, self.motion);
+        let (t, x) = (self.t, self.x);
         let contact = Motion::Constrained {
             surface: i,
             mode,
@@ -771,12 +774,13 @@ where
         self.motion = contact;
         let _ = self.project(None)?;
         let presses = exit_values(self.model, contact, self.t, &self.x, &mut self.stats)?[0] > 0.0;
-        if presses {
-            self.sides[i] = -d.sign() as i8;
-        } else {
-            (self.t, self.x, self.motion) = (t, x, motion);
+        if !presses {
+            // Accumulated where the contact force vanishes: the state leaves the guard at
+            // once, moving with it.
+            self.motion = Motion::Mode(mode);
         }
-        Ok(presses)
+        self.sides[i] = -d.sign() as i8;
+        Ok(true)
     }
 
     /// [`Error::IntersectionSliding`] on `surfaces` for `reason`, at the current point.
