@@ -22,10 +22,11 @@
 //! * both push away: the surface **repels**; the engine logs it and takes the mode on the
 //!   positive side.
 //!
-//! After a jump whose reset maps the state to itself while the new field presses on into the
-//! guard (an inelastic collision), and the reset would undo the departure of the flow, the
-//! engine slides along the guard with the flow-then-reset limit `v = ∂R/∂t + DR·f` until the
-//! field stops pressing (see [`Motion::Constrained`]).
+//! After an impact whose field presses on into the guard, where the impacts accumulate at once
+//! (the reset maps the state to itself, or the approach is below resolution, and turns a
+//! departure back with a restitution `e ≤ 1`) or at a Zeno point, the engine follows the
+//! **contact** `v = f + μ d` on the guard (`d` the impact direction, `μ` the multiplier that
+//! keeps it) until the contact force vanishes (see [`Motion::Constrained`]).
 //!
 //! Sliding on a region surface (or on the intersection of two) that reaches a further one,
 //! when the modes beyond it slide back to it, continues on the **intersection** (codimension 2

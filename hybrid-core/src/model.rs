@@ -275,7 +275,10 @@ pub trait Model<const N: usize, const S: usize> {
     /// What happens at a Zeno point: events of `mode` on surface `i` accumulate at time `t`,
     /// where the state is (approximately) `x`. Return the mode and state with which the
     /// simulation continues past the accumulation point (a ball at rest on the floor), or
-    /// `None` (the default) to end the run with [`crate::Termination::Zeno`].
+    /// `None` (the default): impacts whose flight presses back into the guard then continue
+    /// as the contact motion from the accumulation point (or leave the guard at once where
+    /// the field no longer presses there), and other accumulations end the run with
+    /// [`crate::Termination::Zeno`].
     fn at_zeno(
         &self,
         mode: Self::Mode,

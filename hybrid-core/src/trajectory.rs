@@ -43,9 +43,10 @@ pub enum Motion<M> {
         /// the crate docs).
         branch: u8,
     },
-    /// Sliding after a jump: the field of `mode` would cross the guard `surface` at once and
-    /// the reset maps the state to itself, so the state moves with the flow-then-reset limit
-    /// `v = ∂R/∂t + DR · f_mode` (a constrained motion such as a follower riding its cam).
+    /// Contact after impacts: the field of `mode` presses into the guard `surface` and the
+    /// impacts accumulate, so the state stays on the guard and moves with `v = f_mode + μ d`,
+    /// `d` the impact direction and `μ` the multiplier that keeps the contact (a follower
+    /// riding its cam, a ball at rest on a floor; for every restitution).
     Constrained {
         /// The guard slid along.
         surface: usize,
