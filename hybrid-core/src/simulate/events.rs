@@ -239,9 +239,10 @@ where
         Ok(Some(bracket.right))
     }
 
-    /// Whether switching function `i`, on its side at the start of the step of size `h`
-    /// (`ends = [g₀, g₁, s₀, s₁]`: its values times `side`, `g₀ > 0`, and its rates times
-    /// `side · h`, the derivatives in `θ`), is past zero somewhere inside it before the end.
+    /// Whether switching function `i`, on its side at the start of the step of size `h` (or on
+    /// the surface and leaving it to that side: `ends = [g₀, g₁, s₀, s₁]`, its values times
+    /// `side`, `g₀ > 0` or `g₀ = 0 < s₀`, and its rates times `side · h`, the derivatives in
+    /// `θ`), is past zero somewhere inside it before the end.
     ///
     /// Along the dense output `g(θ)` is modelled by the quartic `q` that matches the values
     /// and rates at both ends and the value `g(½)` at the midpoint: the cubic Hermite
