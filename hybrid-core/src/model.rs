@@ -259,7 +259,8 @@ pub trait Model<const N: usize, const S: usize> {
     /// (an impact law's direction: for Newton's law on a velocity, along that velocity), for
     /// the contact motion `f + μ d` that follows an impact whose field presses on into the
     /// guard (see the crate docs). `None` (the default) lets the engine take it from the
-    /// reset: the change `R(x̃) − x̃` at a point `x̃` the flow reaches just past the guard.
+    /// reset: the column of `DR − I` (the reset's change per unit change of one state) that
+    /// moves the contact's constraint most.
     /// Declare it where that change does not show it (a reset that also moves other states).
     fn impact_direction(
         &self,

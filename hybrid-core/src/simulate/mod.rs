@@ -400,8 +400,7 @@ where
     events: Vec<Event<Md::Mode, N>>,
     instant: f64,
     events_at_instant: usize,
-    /// Per surface: time of the last jump, the interval before it, and how many intervals in a
-    /// row have shrunk.
+    /// Per surface: the jumps so far (last time, interval, shrinking count, rebound rate).
     zeno: [Bounces; S],
     termination: Termination<Md::Mode, N>,
     /// The last dense-output point of the current step, `(θ, x)`.
@@ -500,7 +499,7 @@ where
     /// flow (`|r| > |r(t + τ) − r(t)|`: otherwise the rate vanishes within the tolerance to
     /// which events are located, as it does at a located tangential exit from sliding, where
     /// its sign is rounding); 2 when the rate vanishes so and the curvature `d²h/dt²` does not
-    /// (`|d²h/dt²| > 1e-6 (1 + ‖f‖∞)²`, above the accuracy of the second difference) — or
+    /// (`|d²h/dt²| > 1e-6 (1 + ‖f‖∞)²`, above the accuracy of its difference) — or
     /// `None` when the field is flat to second order.
     fn contact(&mut self, mode: Md::Mode, i: usize) -> Result<Option<(Direction, u8)>, Error> {
         let f = mode_field(self.model, mode, self.t, &self.x, &mut self.stats)?;
@@ -794,9 +793,9 @@ where
     }
 
     /// Samples the requested output times in `(t, t_new]` (or `[t, t_new]` at the start).
-    /// Records the output samples up to `t_new` from the dense output `state_at`. In a contact
-    /// each sample is put back on the guard by a Newton step along its gradient, as the step
-    /// ends are (the dense output is off it by the interpolation's error).
+    /// Records the output samples up to `t_new` from the dense output `state_at`; in a contact
+    /// each is put back on the guard by a Newton step along its gradient, as the step ends are
+    /// (the dense output is off it by the interpolation's error).
     fn emit_outputs(&mut self, t_new: f64, state_at: impl Fn(&St, f64) -> State<N>) {
         while let Some(&to) = self.opt.output_times.get(self.next_output) {
             if to > t_new {

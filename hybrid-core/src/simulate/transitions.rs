@@ -536,7 +536,7 @@ where
         }
         self.sides[i] = self.side_after_reset(i, d, (m, mode), &state)?;
         self.x = state;
-        if self.sides[i] == 0 {
+        if self.sides[i] == 0 && self.opt.locate_events {
             // In the guard's zero band with a new rate: the reset meant to land on the guard,
             // and is past it by the location's residue at the approach's rate. On it, `settle`
             // sees the contact that follows, if the field presses on (a state left behind the
@@ -727,7 +727,13 @@ where
                 self.zeno[i] = Bounces::default();
                 self.log(i, EventKind::Zeno, before)
             }
-            None if flights.is_some() && tz < self.t_end && self.accumulate(i, d, mode, tz)? => {
+            // Into contact: from a mode (not inside a slide), with a method that follows
+            // contacts; an accumulation past the end of the span is taken at the end.
+            None if flights.is_some()
+                && matches!(before, Motion::Mode(_))
+                && self.opt.sliding == SlidingMethod::Filippov
+                && self.accumulate(i, d, mode, tz.min(self.t_end))? =>
+            {
                 self.zeno[i] = Bounces::default();
                 self.log(i, EventKind::Zeno, before)
             }
@@ -769,6 +775,8 @@ where
         else {
             return Ok(false);
         };
+        // The bounces in between are below resolution: the samples there are the state now.
+        self.emit_outputs(tz, |_, _| x);
         self.t = tz;
         self.x = x + v * (tz - t);
         self.motion = contact;
