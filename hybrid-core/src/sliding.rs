@@ -486,7 +486,7 @@ where
 }
 
 /// The impact direction `d` of the jump of `mode` on guard `surface` in `direction` at
-/// `(t, x)`, for a contact of order `order` (max-norm 1): the model's own
+/// `(t, x)` (`f` the field there), for a contact of order `order` (max-norm 1): the model's own
 /// ([`Model::impact_direction`]), else, among the columns of `DR − I` (the change the reset
 /// `R` makes per unit change of one state, `[R(x + εeⱼ) − x − εeⱼ − (R(x) − x)] / ε`,
 /// `ε = ε^{1/3}(1 + |xⱼ|)`), the one that moves the contact's constraint most: `h` for a
@@ -503,7 +503,7 @@ pub(crate) fn impact_direction<Md, const N: usize, const S: usize>(
     direction: Direction,
     order: u8,
     t: f64,
-    x: &State<N>,
+    (x, f): (&State<N>, &State<N>),
     stats: &mut Stats,
 ) -> Result<Option<State<N>>, Error>
 where
@@ -516,10 +516,9 @@ where
     if let Some(d) = model.impact_direction(mode, surface, t, x) {
         return Ok(unit(d));
     }
-    let f = mode_field(model, mode, t, x, stats)?;
-    let r0 = rate(model, mode, surface, t, x, &f, stats)?;
+    let r0 = rate(model, mode, surface, t, x, f, stats)?;
     let h_t = rate(model, mode, surface, t, x, &State::zeros(), stats)?;
-    let tau = rate_step(x, &f);
+    let tau = rate_step(x, f);
     let base = reset(model, mode, surface, direction, t, x)? - x;
     let mut best: Option<(f64, State<N>)> = None;
     for j in 0..N {
@@ -569,7 +568,7 @@ where
         order,
     };
     let no_direction = || Error::NonFiniteField(at(model, t, &motion, x));
-    let d = impact_direction(model, mode, surface, direction, order, t, x, stats)?
+    let d = impact_direction(model, mode, surface, direction, order, t, (x, f), stats)?
         .ok_or_else(no_direction)?;
     let (push, along_d) = if order == 2 {
         let push = rate_change(model, mode, surface, t, x, f, stats)?;
@@ -819,6 +818,32 @@ where
     }
     stats.surface_evaluations += 2 * N;
     g
+}
+
+/// `x` put back on guard `i` (value `hv` there) by one Newton step along its gradient,
+/// `x − ∇h · h/‖∇h‖²`; `x` itself where `h` is already zero (or not finite) or the gradient
+/// degenerate.
+pub(crate) fn onto_guard<Md, const N: usize, const S: usize>(
+    model: &Md,
+    i: usize,
+    t: f64,
+    x: &State<N>,
+    hv: f64,
+    stats: &mut Stats,
+) -> State<N>
+where
+    Md: Model<N, S>,
+{
+    if hv == 0.0 || !hv.is_finite() {
+        return *x;
+    }
+    let g = gradient(model, i, t, x, stats);
+    let g2 = g.norm_squared();
+    if g2 > 0.0 && g2.is_finite() {
+        x - g * (hv / g2)
+    } else {
+        *x
+    }
 }
 
 /// Rate of `h_i` along `f` with an error estimate, for decisions at a surface: central

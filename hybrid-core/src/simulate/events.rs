@@ -11,8 +11,8 @@ use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
     contact_velocity, direction_of, exit_values, filippov_eval, gradient, known_exits, mode_field,
-    motion_eval, motion_velocity, probe_step, rate, two_fold, Exits, FilippovEnd, StageEnd,
-    TWO_FOLD,
+    motion_eval, motion_velocity, onto_guard, probe_step, rate, two_fold, Exits, FilippovEnd,
+    StageEnd, TWO_FOLD,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -681,13 +681,7 @@ where
                 order,
             } => {
                 let hv = self.surface_here(surface)?;
-                if hv != 0.0 {
-                    let g = gradient(self.model, surface, self.t, &self.x, &mut self.stats);
-                    let g2 = g.norm_squared();
-                    if g2 > 0.0 && g2.is_finite() {
-                        self.x -= g * (hv / g2);
-                    }
-                }
+                self.x = onto_guard(self.model, surface, self.t, &self.x, hv, &mut self.stats);
                 if order == 2 {
                     // Back onto `dh/dt = 0` along the impact direction: `x ← x − d r / D_d r`.
                     let (t, x, m) = (self.t, self.x, self.model);

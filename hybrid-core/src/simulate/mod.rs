@@ -22,8 +22,8 @@ use crate::intersection::{fold_step, FOLD_EXIT};
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
-    at, curvature, exits_at, filippov_stage, gradient, intersection_eval, mode_field, motion_eval,
-    motion_velocity, non_finite_surface, rate, rate_estimate, Exits, FilippovEnd, StageEnd,
+    at, exits_at, filippov_stage, intersection_eval, mode_field, motion_eval, motion_velocity,
+    non_finite_surface, onto_guard, rate, rate_change, rate_estimate, Exits, FilippovEnd, StageEnd,
 };
 use crate::stepper::{scaled_norm, DormandPrince, Euler, Rhs, Rk4, Stepper};
 use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
@@ -514,7 +514,7 @@ where
                 return Ok(Direction::of_rate(r).map(|d| (d, 1)));
             }
         }
-        let c = curvature(self.model, mode, i, self.t, &self.x, &mut self.stats)?;
+        let c = rate_change(self.model, mode, i, self.t, &self.x, &f, &mut self.stats)?;
         if c.abs() <= 1e-6 * (1.0 + f.amax()).powi(2) {
             Ok(None)
         } else {
@@ -804,11 +804,7 @@ where
             let mut x = state_at(&self.stepper, to);
             if let Motion::Constrained { surface, .. } = self.motion {
                 let hv = self.model.surface(surface, to, &x);
-                let g = gradient(self.model, surface, to, &x, &mut self.stats);
-                let g2 = g.norm_squared();
-                if hv.is_finite() && g2 > 0.0 && g2.is_finite() {
-                    x -= g * (hv / g2);
-                }
+                x = onto_guard(self.model, surface, to, &x, hv, &mut self.stats);
             }
             self.outputs.push(Sample {
                 t: to,

@@ -8,7 +8,7 @@ use crate::intersection::{corner_point, corner_side, Leave, CORNERS, MAX_SURFACE
 use crate::model::{Direction, Model, State, Transition, Watch};
 use crate::options::SlidingMethod;
 use crate::sliding::{
-    at, contact_velocity, curvature, exit_values, flow, gradient, mode_field, motion_velocity,
+    at, contact_velocity, curvature, exit_values, flow, mode_field, motion_velocity, onto_guard,
     probe_step, rate, rate_change,
 };
 use crate::stepper::{scaled_norm, Stepper};
@@ -542,11 +542,7 @@ where
             // sees the contact that follows, if the field presses on (a state left behind the
             // guard with a rebound of zero would fall through it unseen).
             let hv = self.surface_here(i)?;
-            let g = gradient(self.model, i, self.t, &self.x, &mut self.stats);
-            let g2 = g.norm_squared();
-            if hv != 0.0 && g2 > 0.0 && g2.is_finite() {
-                self.x -= g * (hv / g2);
-            }
+            self.x = onto_guard(self.model, i, self.t, &self.x, hv, &mut self.stats);
         }
         self.motion = Motion::Mode(mode);
         self.log(i, EventKind::Jump, before)?;
