@@ -59,6 +59,7 @@ pub use hybrid_core::*;
 /// | `let pat = expr;` | a local binding, visible to the items after it |
 /// | `d(state) = expr;` | the derivative of `state` (every state exactly once) |
 /// | `on surface rising => Target { state = expr; ... }` | a guarded jump when `surface` crosses zero upwards (`falling`, `either`), optionally `on surface falling if condition => ...`; the assignments are simultaneous (right-hand sides see the state before the jump) and unassigned states keep their values; the first jump whose direction and condition hold fires |
+/// | `on surface falling => Target { ... } impact { state = expr; ... }` | the jump's impact direction `d` (components not given are 0, only the direction matters): the contact that follows inelastic impacts moves with `f + μ d` ([`Model::impact_direction`]); without it the engine takes the column of the reset's `DR − I` that moves the guard most. When no jump's guard holds at a contact state, the first jump in that direction with an `impact` block gives it |
 /// | `zeno surface => Target { ... }` | how to continue when jumps on `surface` accumulate (Zeno): the mode and the state past the accumulation point |
 ///
 /// Expressions are ordinary Rust over the states, the parameters, the time `t` and local
@@ -79,7 +80,11 @@ pub use hybrid_core::*;
 /// differentiating each surface's expression along the flow (`+ − * /`, `sin`, `cos`, `tan`,
 /// `exp`, `ln`, `sqrt`, `abs`, `powi`, `powf`, `sin_cos`, states, parameters and `t`); a surface
 /// it cannot differentiate (a call of a function of your own) falls back to
-/// [`rate_by_difference`]. For every surface and pair of region modes that meet across it,
+/// [`rate_by_difference`]. On the guards of every mode's jumps, `rate_derivative` is the
+/// derivative of that rate along any direction `(dt, w)` of time and state (`d²h/dt²` along the
+/// flow), by forward symbolic differentiation of the mode's `let`s and field components; a
+/// `let` with a pattern other than a name, or a value it cannot differentiate, leaves the
+/// guards that need it to the engine's difference. For every surface and pair of region modes that meet across it,
 /// `filippov_point` evaluates both fields in one function, and `filippov_velocity` gives
 /// Filippov's sliding velocity from the symbolic difference of the two fields: terms they share
 /// cancel before anything is evaluated (when both modes bind the same `let`s), so a sliding

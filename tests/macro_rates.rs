@@ -108,3 +108,119 @@ fn fused_filippov_points_equal_the_generic_evaluation() {
         assert_eq!(p.na, p.fa[0] - 0.1);
     }
 }
+
+hybrid::model! {
+    /// Jumps on guards of every supported form, with `let`s that shadow a state, a `let` the
+    /// differentiator cannot see through and one whose pattern it does not track.
+    model Guards {
+        param a: f64 = 1.3;
+        param w: f64 = 2.0;
+        state x, y, z;
+        surface floor = y - a * (w * t).sin();
+        surface ring = x * x + y * y - 1.0;
+        surface slope = z / (1.0 + x * x) - t;
+        surface opaque = helper(x) - z;
+        mode Free {
+            let x = x + 0.5 * t;
+            let s = (w * x).cos();
+            let q: f64 = s * s + y;
+            d(x) = q - z;
+            d(y) = -9.81 + x * s;
+            d(z) = q.exp() / (2.0 + y);
+            on floor falling => Free { y = a * (w * t).sin(); }
+            on ring either => Free { x = -x; }
+            on slope rising => Free { z = 0.0; }
+            on opaque rising => Free { z = 1.0; }
+        }
+        mode Shady {
+            let u = helper(y);
+            d(x) = u;
+            d(y) = 1.0;
+            d(z) = x;
+            on floor rising => Shady { y = 0.0; }
+            on ring rising => Shady { x = 0.0; }
+        }
+        mode Tuple {
+            let (s, c) = t.sin_cos();
+            d(x) = s;
+            d(y) = c;
+            d(z) = 0.0;
+            on floor falling => Tuple { y = 0.0; }
+        }
+        mode Quiet {
+            d(x) = 0.0;
+            d(y) = 0.0;
+            d(z) = 0.0;
+            on floor rising => Quiet { y = 1.0; }
+        }
+    }
+}
+
+/// `D r` along `(dt, w)` of the rate `r(t, x) = dh_i/dt|f_mode(t, x)`, by Richardson's
+/// extrapolation of central differences at steps `2δ` and `δ`, `δ = 1e-4`: truncation
+/// `O(δ⁴)`, about 2e-12 here (measured: 1.7e-8 at `δ = 1e-3`, 1.4e-6 at `3e-3`), rounding
+/// about `ε |r| / δ` ≈ 1e-11.
+fn rate_derivative_by_difference(
+    m: &Guards,
+    mode: GuardsMode,
+    i: usize,
+    t: f64,
+    x: &hybrid::State<3>,
+    dt: f64,
+    w: &hybrid::State<3>,
+) -> f64 {
+    let r = |s: f64| {
+        let (ts, xs) = (t + s * dt, x + w * s);
+        m.surface_rate(i, ts, &xs, &m.field(mode, ts, &xs))
+    };
+    let central = |d: f64| (r(d) - r(-d)) / (2.0 * d);
+    let delta = 1e-4;
+    (4.0 * central(delta) - central(2.0 * delta)) / 3.0
+}
+
+#[test]
+fn rate_derivatives_on_guards_match_an_independent_difference() {
+    use GuardsMode::*;
+    let m = Guards::default();
+    let points = [
+        (0.3, vector![0.4, -0.8, 0.2]),
+        (1.7, vector![-1.1, 0.25, -0.6]),
+        (2.5, vector![0.9, 0.5, 1.4]),
+    ];
+    for (t, x) in points {
+        let flow = m.field(Free, t, &x);
+        for (dt, w) in [(1.0, flow), (0.0, vector![0.0, 1.0, 0.0]), (0.7, x)] {
+            for i in 0..3 {
+                let exact = m
+                    .rate_derivative(Free, i, t, &x, dt, &w)
+                    .expect("the guards of Free are differentiable");
+                let reference = rate_derivative_by_difference(&m, Free, i, t, &x, dt, &w);
+                assert!(
+                    (exact - reference).abs() <= 1e-9 * reference.abs().max(1.0),
+                    "{}: {exact} vs {reference} at t = {t}, dt = {dt}",
+                    Guards::SURFACE_NAMES[i]
+                );
+            }
+            // No exact rate, no exact derivative; nor for a surface that is no guard of Free.
+            assert_eq!(m.rate_derivative(Free, Guards::OPAQUE, t, &x, dt, &w), None);
+        }
+        // Shady's floor needs only `d(y) = 1`: `r = 1 − a w cos(w t)`, `D r = a w² sin(w t) dt`.
+        let (a, w) = (m.a, m.w);
+        for dt in [1.0, 0.0, -0.4] {
+            let d = m.rate_derivative(Shady, Guards::FLOOR, t, &x, dt, &x);
+            assert_eq!(d, Some(a * w * w * (w * t).sin() * dt));
+        }
+        // Its ring needs `d(x) = helper(y)`, which the macro cannot differentiate; Tuple's
+        // body binds names it does not track; Quiet's floor: `r = −a w cos(w t)`.
+        assert_eq!(m.rate_derivative(Shady, Guards::RING, t, &x, 1.0, &x), None);
+        assert_eq!(
+            m.rate_derivative(Tuple, Guards::FLOOR, t, &x, 1.0, &x),
+            None
+        );
+        assert_eq!(
+            m.rate_derivative(Quiet, Guards::FLOOR, t, &x, 1.0, &x),
+            Some(a * w * w * (w * t).sin())
+        );
+        assert_eq!(m.rate_derivative(Quiet, Guards::RING, t, &x, 1.0, &x), None);
+    }
+}

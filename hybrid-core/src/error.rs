@@ -179,9 +179,15 @@ pub enum Error {
         /// instant), in the order they first occur: which surfaces and motions alternated.
         chain: Vec<ChainLink>,
     },
-    /// A sliding motion after a jump needs the reset map near the point of contact, but the
-    /// model's transition returned no jump there.
-    #[error("the reset on {surface} is undefined near the sliding state at {at}")]
+    /// A contact after a jump needs the reset map near the point of contact (for its impact
+    /// direction, the column of `DR − I` that moves the constraint most), but the model's
+    /// transition returned no jump there: a guard that fails along the contact, for instance.
+    /// Declaring the jump's impact direction (`impact { … }` in `model!`, or
+    /// [`crate::Model::impact_direction`]) spares the engine the reset there.
+    #[error(
+        "the reset on {surface} is undefined near the contact state at {at} (declare the \
+         jump's impact direction)"
+    )]
     ResetUndefined {
         /// The surface.
         surface: SurfaceRef,

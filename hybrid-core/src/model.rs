@@ -180,12 +180,43 @@ pub trait Model<const N: usize, const S: usize> {
     /// Rate of `h_i` along a field value `f`: `dh_i/dt = ∂h_i/∂t + ∇h_i · f`.
     ///
     /// The default is the central difference along the flow direction,
-    /// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ` with `δ = ε^{1/3} (1+‖x‖∞)/(1+‖f‖∞)`,
-    /// whose error is `O(δ²)` (relative error about `1e-10` for smooth surfaces).
+    /// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ` with `δ = ε^{1/3} min(1, (1+‖x‖∞)/(1+‖f‖∞))`
+    /// ([`rate_by_difference`]), whose error is `O(δ²)` (relative error about `1e-10` for
+    /// smooth surfaces of the state's size).
     /// Override it when the gradient is known in closed form (the `model!` macro does, for
     /// every surface whose expression it can differentiate).
     fn surface_rate(&self, i: usize, t: f64, x: &State<N>, f: &State<N>) -> f64 {
         rate_by_difference(self, i, t, x, f)
+    }
+
+    /// The derivative of the rate `r(t, x) = dh_i/dt|f_mode(t, x)` (the rate of `h_i` along
+    /// `mode`'s own field) in the direction `(dt, w)` of time and state:
+    ///
+    /// ```text
+    /// D r = ∂r/∂t · dt + ∇r · w.
+    /// ```
+    ///
+    /// Along the flow (`dt = 1`, `w = f_mode(t, x)`) it is the second derivative `d²h_i/dt²`;
+    /// along an impact direction (`dt = 0`, `w = d`) it is what the multiplier of a contact
+    /// acts on. The engine asks for it on the guards of jumps only: whether a rebound comes
+    /// back, the multiplier `μ = −D_f r / D_d r` of a position-level contact, and where that
+    /// contact lifts off (where `D_f r` changes sign).
+    ///
+    /// `None` (the default) lets the engine difference the rate: Richardson-extrapolated
+    /// central differences with a time step `τ = ε^{1/4} min(1, (1+‖x‖∞)/(1+‖f‖∞))`, at most
+    /// `ε^{1/4}` whatever the offset of the geometry. The `model!` macro generates it for every
+    /// guard of a mode's jumps whose surface, field and `let` bindings it can differentiate.
+    fn rate_derivative(
+        &self,
+        mode: Self::Mode,
+        i: usize,
+        t: f64,
+        x: &State<N>,
+        dt: f64,
+        w: &State<N>,
+    ) -> Option<f64> {
+        let _ = (mode, i, t, x, dt, w);
+        None
     }
 
     /// Both fields and their normal components at `(t, x)` for Filippov sliding on surface `i`
@@ -255,21 +286,25 @@ pub trait Model<const N: usize, const S: usize> {
         x: &State<N>,
     ) -> Transition<Self::Mode, N>;
 
-    /// The direction in which the jump of `mode` on guard `i` changes the state at `(t, x)`
-    /// (an impact law's direction: for Newton's law on a velocity, along that velocity), for
-    /// the contact motion `f + μ d` that follows an impact whose field presses on into the
-    /// guard (see the crate docs). `None` (the default) lets the engine take it from the
-    /// reset: the column of `DR − I` (the reset's change per unit change of one state) that
-    /// moves the contact's constraint most.
-    /// Declare it where that change does not show it (a reset that also moves other states).
+    /// The direction `d` in which the jump of `mode` on guard `i` in `direction` changes the
+    /// state at `(t, x)` (an impact law's direction: for Newton's law on a velocity, along that
+    /// velocity), for the contact motion `f + μ d` that follows an impact whose field presses
+    /// on into the guard (see the crate docs). Only its direction matters (the engine scales
+    /// it to max-norm 1). `None` (the default) lets the engine take it from the reset: the
+    /// column of `DR − I` (the reset's change per unit change of one state) that moves the
+    /// contact's constraint most. Declare it where that change does not show it (a reset that
+    /// also moves other states), or where the reset is not defined along the contact (a guard
+    /// that fails there); it also saves the `N + 1` resets the engine's own choice costs at
+    /// every stage. The `model!` macro declares it from a jump's `impact { … }` block.
     fn impact_direction(
         &self,
         mode: Self::Mode,
         i: usize,
+        direction: Direction,
         t: f64,
         x: &State<N>,
     ) -> Option<State<N>> {
-        let _ = (mode, i, t, x);
+        let _ = (mode, i, direction, t, x);
         None
     }
 
@@ -312,9 +347,21 @@ pub(crate) const EPS_CBRT: f64 = 6.055_454_452_393_339_5e-6;
 /// `ε^{1/4} = 2⁻¹³`, the relative step of second differences.
 pub(crate) const EPS_QUARTER: f64 = 1.220_703_125e-4;
 
+/// The time scale `min(1, (1+‖x‖∞)/(1+‖f‖∞))` of a field `f` at `x`: the time it takes to move
+/// the state by its own size, at most 1, so that a geometry offset far from the origin (a
+/// large `‖x‖`) does not stretch the differences taken over it.
+pub(crate) fn time_scale<const N: usize>(x: &State<N>, f: &State<N>) -> f64 {
+    ((1.0 + x.amax()) / (1.0 + f.amax())).min(1.0)
+}
+
 /// The rate `dh_i/dt` along `f` by the central difference along the flow direction,
-/// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ`, `δ = ε^{1/3} (1+‖x‖∞)/(1+‖f‖∞)`: the default of
-/// [`Model::surface_rate`], available to implementations that know only some rates exactly.
+/// `(h_i(t+δ, x+δf) − h_i(t−δ, x−δf)) / 2δ`, `δ = ε^{1/3} min(1, (1+‖x‖∞)/(1+‖f‖∞))` (a
+/// time of the field's own scale: the time the state takes to move by its own size, at most
+/// 1): the default of [`Model::surface_rate`], available to implementations that know only
+/// some rates exactly. Its truncation is
+/// `δ² |d³h/dt³| / 6`, its rounding `ε |h|ₜₑᵣₘₛ / δ` (the size of the terms `h` is a
+/// difference of: about `1e-10` relative for a surface of the state's size, `4e-7` for a
+/// guard offset by `10⁴`).
 pub fn rate_by_difference<Md, const N: usize, const S: usize>(
     model: &Md,
     i: usize,
@@ -325,7 +372,7 @@ pub fn rate_by_difference<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S> + ?Sized,
 {
-    let delta = EPS_CBRT * (1.0 + x.amax()) / (1.0 + f.amax());
+    let delta = EPS_CBRT * time_scale(x, f);
     let plus = model.surface(i, t + delta, &(x + f * delta));
     let minus = model.surface(i, t - delta, &(x - f * delta));
     (plus - minus) / (2.0 * delta)

@@ -33,7 +33,9 @@
 
 use crate::error::{At, Error, SurfaceRef};
 use crate::intersection::{intersection_point, CORNERS, MAX_SURFACES};
-use crate::model::{Direction, FilippovPoint, Model, State, Transition, EPS_CBRT, EPS_QUARTER};
+use crate::model::{
+    time_scale, Direction, FilippovPoint, Model, State, Transition, EPS_CBRT, EPS_QUARTER,
+};
 
 /// Values of the exit functions of a sliding motion (two per surface slid along; `+∞` where
 /// unused).
@@ -428,7 +430,7 @@ where
 /// `ε |r| / τ`; with the default difference quotient of `h` it is `ε |h| / (τ δ)`, below the
 /// `10⁻⁶` that decisions at a surface allow.
 pub(crate) fn rate_step<const N: usize>(x: &State<N>, f: &State<N>) -> f64 {
-    EPS_QUARTER * ((1.0 + x.amax()) / (1.0 + f.amax())).min(1.0)
+    EPS_QUARTER * time_scale(x, f)
 }
 
 /// The derivative `D_w r` of the rate `r = dh_i/dt|f_mode` along `w` (with `∂/∂t` weighted by
@@ -457,11 +459,62 @@ where
     Ok((r[0] - r[1]) / (2.0 * tau))
 }
 
+/// The model's own derivative of the rate along `(dt, w)` ([`Model::rate_derivative`]),
+/// counted as one field evaluation, or `None` where it has none (or it is not finite: the
+/// difference then decides, and reports a non-finite rate itself).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn exact_rate_derivative<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    i: usize,
+    (t, dt): (f64, f64),
+    x: &State<N>,
+    w: &State<N>,
+    stats: &mut Stats,
+) -> Option<f64>
+where
+    Md: Model<N, S>,
+{
+    let d = model.rate_derivative(mode, i, t, x, dt, w)?;
+    stats.field_evaluations += 1;
+    d.is_finite().then_some(d)
+}
+
+/// The derivative `D_w r` of the rate `r = dh_i/dt|f_mode` along `(dt, w)`: the model's own
+/// ([`Model::rate_derivative`]), else Richardson's extrapolation of central differences of the
+/// rate, `(4 D_τ − D_{2τ})/3` (truncation `O(τ⁴)`; `τ` of [`rate_step`], taken at the field
+/// `f`).
+#[allow(clippy::too_many_arguments)]
+fn rate_derivative<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    i: usize,
+    (t, dt): (f64, f64),
+    x: &State<N>,
+    (w, f): (&State<N>, &State<N>),
+    stats: &mut Stats,
+) -> Result<f64, Error>
+where
+    Md: Model<N, S>,
+{
+    if let Some(d) = exact_rate_derivative(model, mode, i, (t, dt), x, w, stats) {
+        return Ok(d);
+    }
+    let tau = rate_step(x, f);
+    let near = rate_along(model, mode, i, (t, dt), x, w, tau, stats)?;
+    let far = rate_along(model, mode, i, (t, dt), x, w, 2.0 * tau, stats)?;
+    let c = (4.0 * near - far) / 3.0;
+    if c.is_finite() {
+        Ok(c)
+    } else {
+        Err(non_finite_surface(model, i, &Motion::Mode(mode), t, x))
+    }
+}
+
 /// `d²h_i/dt²` along the flow of `mode` at `(t, x)` (`f` its field there): the derivative of
-/// the rate along the flow, `D_f r`, by Richardson's extrapolation of central differences of
-/// the rate, `(4 D_τ − D_{2τ})/3` ([`rate_step`]; truncation `O(τ⁴)`). Decides contacts of
-/// second order, and is the exit function of one: its sign changes where the contact force
-/// vanishes (lift-off).
+/// the rate along the flow, `D_f r` ([`rate_derivative`]). Decides contacts of second order,
+/// and is the exit function of one: its sign changes where the contact force vanishes
+/// (lift-off).
 pub(crate) fn rate_change<Md, const N: usize, const S: usize>(
     model: &Md,
     mode: Md::Mode,
@@ -474,15 +527,7 @@ pub(crate) fn rate_change<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let tau = rate_step(x, f);
-    let near = rate_along(model, mode, i, (t, 1.0), x, f, tau, stats)?;
-    let far = rate_along(model, mode, i, (t, 1.0), x, f, 2.0 * tau, stats)?;
-    let c = (4.0 * near - far) / 3.0;
-    if c.is_finite() {
-        Ok(c)
-    } else {
-        Err(non_finite_surface(model, i, &Motion::Mode(mode), t, x))
-    }
+    rate_derivative(model, mode, i, (t, 1.0), x, (f, f), stats)
 }
 
 /// The impact direction `d` of the jump of `mode` on guard `surface` in `direction` at
@@ -513,7 +558,7 @@ where
         let n = d.amax();
         (n > 0.0 && n.is_finite()).then(|| d / n)
     };
-    if let Some(d) = model.impact_direction(mode, surface, t, x) {
+    if let Some(d) = model.impact_direction(mode, surface, direction, t, x) {
         return Ok(unit(d));
     }
     let r0 = rate(model, mode, surface, t, x, f, stats)?;
@@ -522,17 +567,29 @@ where
     let base = reset(model, mode, surface, direction, t, x)? - x;
     let mut best: Option<(f64, State<N>)> = None;
     for j in 0..N {
+        // A one-sided difference, to the other side where the reset is undefined on the first
+        // (a guard `v ≤ c'` fails at `v + ε`).
+        let column = |eps: f64| {
+            let mut xj = *x;
+            xj[j] += eps;
+            Ok::<_, Error>((reset(model, mode, surface, direction, t, &xj)? - xj - base) / eps)
+        };
         let eps = EPS_CBRT * (1.0 + x[j].abs());
-        let mut xj = *x;
-        xj[j] += eps;
-        let Some(col) = unit((reset(model, mode, surface, direction, t, &xj)? - xj - base) / eps)
-        else {
+        let col = match column(eps) {
+            Err(Error::ResetUndefined { .. }) => column(-eps)?,
+            other => other?,
+        };
+        let Some(col) = unit(col) else {
             continue;
         };
         let acts = if order == 2 {
-            let xc = x + col * tau;
-            let fc = mode_field(model, mode, t, &xc, stats)?;
-            (rate(model, mode, surface, t, &xc, &fc, stats)? - r0) / tau
+            if let Some(d) = exact_rate_derivative(model, mode, surface, (t, 0.0), x, &col, stats) {
+                d
+            } else {
+                let xc = x + col * tau;
+                let fc = mode_field(model, mode, t, &xc, stats)?;
+                (rate(model, mode, surface, t, &xc, &fc, stats)? - r0) / tau
+            }
         } else {
             rate(model, mode, surface, t, x, &col, stats)? - h_t
         };
@@ -572,8 +629,7 @@ where
         .ok_or_else(no_direction)?;
     let (push, along_d) = if order == 2 {
         let push = rate_change(model, mode, surface, t, x, f, stats)?;
-        let tau = rate_step(x, f);
-        let along_d = rate_along(model, mode, surface, (t, 0.0), x, &d, tau, stats)?;
+        let along_d = rate_derivative(model, mode, surface, (t, 0.0), x, (&d, f), stats)?;
         (push, along_d)
     } else {
         let push = rate(model, mode, surface, t, x, f, stats)?;

@@ -124,6 +124,40 @@ impl ::hybrid::Model<2usize, 1usize> for BouncingBall {
             _ => f64::NAN,
         }
     }
+    /// `D r = ∂r/∂t dt + ∇r · w` of the rate `r = dh/dt|f_mode` on the guards of jumps,
+    /// differentiated by the macro; `None` (the engine's difference) elsewhere.
+    #[allow(unused_variables, unused_parens, unreachable_patterns, clippy::all)]
+    fn rate_derivative(
+        &self,
+        __mode: BouncingBallMode,
+        __surface: usize,
+        t: f64,
+        __x: &::hybrid::State<2usize>,
+        __dt: f64,
+        __w: &::hybrid::State<2usize>,
+    ) -> ::core::option::Option<f64> {
+        let g: f64 = self.g;
+        let e: f64 = self.e;
+        let height: f64 = __x[0usize];
+        let velocity: f64 = __x[1usize];
+        match __mode {
+            BouncingBallMode::Flight => {
+                let (__hybrid_fs, __hybrid_dfs): ([f64; 2usize], [f64; 2usize]) = {
+                    let __hybrid_f0: f64 = velocity;
+                    let __hybrid_df0: f64 = __w[1usize];
+                    let __hybrid_f1: f64 = -g;
+                    ([__hybrid_f0, __hybrid_f1], [__hybrid_df0, 0.0])
+                };
+                let [__hybrid_f0, __hybrid_f1] = __hybrid_fs;
+                let [__hybrid_df0, __hybrid_df1] = __hybrid_dfs;
+                match __surface {
+                    0usize => ::core::option::Option::Some(__hybrid_df0),
+                    _ => ::core::option::Option::None,
+                }
+            }
+            _ => ::core::option::Option::None,
+        }
+    }
     #[inline]
     fn watch(&self, __mode: BouncingBallMode, __surface: usize) -> ::hybrid::Watch {
         match __mode {

@@ -75,6 +75,15 @@ pub struct JumpDef {
     pub guard: Option<Expr>,
     pub target: Ident,
     pub resets: Vec<ResetItem>,
+    /// `impact { state = expr; … }`: the direction in which the jump changes the state.
+    pub impact: Option<Impact>,
+}
+
+/// `impact { state = expr; … }` after a jump's resets: the impact direction's components
+/// (the others are zero), for the contact that follows an inelastic impact.
+pub struct Impact {
+    pub keyword: Span,
+    pub items: Vec<ResetItem>,
 }
 
 /// What happens at a Zeno point of a surface.

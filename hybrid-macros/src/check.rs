@@ -45,6 +45,8 @@ pub struct CheckedJump<'a> {
     pub target: usize,
     /// State index of every assignment of the reset, in order (`None` for `let`).
     pub resets: Vec<Option<usize>>,
+    /// State index of every component of the impact block, likewise.
+    pub impact: Option<Vec<Option<usize>>>,
 }
 
 /// A checked Zeno clause.
@@ -222,7 +224,25 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
     }
 }
 
+/// The block a list of assignments comes from, for its messages.
+#[derive(Clone, Copy)]
+enum Block {
+    Reset,
+    Impact,
+}
+
 fn check_resets(cx: &mut Ctx, resets: &[ResetItem], states: &[&Ident]) -> Vec<Option<usize>> {
+    check_assignments(cx, resets, states, Block::Reset)
+}
+
+/// The state index of every assignment of a reset or impact block (`None` for `let`), with an
+/// error for every unknown or repeated state.
+fn check_assignments(
+    cx: &mut Ctx,
+    resets: &[ResetItem],
+    states: &[&Ident],
+    block: Block,
+) -> Vec<Option<usize>> {
     let mut assigned: Vec<&Ident> = Vec::new();
     let mut out = Vec::new();
     for item in resets {
@@ -231,10 +251,22 @@ fn check_resets(cx: &mut Ctx, resets: &[ResetItem], states: &[&Ident]) -> Vec<Op
             ResetItem::Assign { state, .. } => {
                 let idx = index_of(states, state);
                 if idx.is_none() {
-                    cx.error(state.span(), format!("reset of unknown state `{state}`"));
+                    let message = match block {
+                        Block::Reset => format!("reset of unknown state `{state}`"),
+                        Block::Impact => {
+                            format!("the impact direction names unknown state `{state}`")
+                        }
+                    };
+                    cx.error(state.span(), message);
                 }
                 if assigned.contains(&state) {
-                    cx.error(state.span(), format!("state `{state}` is reset twice"));
+                    let message = match block {
+                        Block::Reset => format!("state `{state}` is reset twice"),
+                        Block::Impact => {
+                            format!("component `{state}` of the impact direction is given twice")
+                        }
+                    };
+                    cx.error(state.span(), message);
                 }
                 assigned.push(state);
                 out.push(idx);
@@ -331,6 +363,17 @@ fn check_mode<'a>(
                     );
                 }
                 let resets = check_resets(cx, &jump.resets, states);
+                let impact = jump.impact.as_ref().map(|impact| {
+                    let components = check_assignments(cx, &impact.items, states, Block::Impact);
+                    if components.iter().all(Option::is_none) {
+                        cx.error(
+                            impact.keyword,
+                            "an impact direction gives at least one component: \
+                             `impact { velocity = 1.0; }`",
+                        );
+                    }
+                    components
+                });
                 if let (Some(s), Some(d), Some(target)) = (surface, direction, target) {
                     if region.iter().any(|(r, _)| *r == s) {
                         cx.error(
@@ -360,6 +403,7 @@ fn check_mode<'a>(
                         direction: d,
                         target,
                         resets,
+                        impact,
                     });
                 }
             }

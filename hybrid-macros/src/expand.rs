@@ -6,8 +6,9 @@
 //! so a type error points at the user's expression.
 
 use crate::ast::*;
-use crate::check::{Checked, CheckedMode, Dir};
-use crate::rate::{derivative, Deriv, Names};
+use crate::check::{Checked, CheckedJump, CheckedMode, Dir};
+use crate::rate::{along_f, derivative, Deriv, Names};
+use crate::rate_derivative::rate_derivative_fn;
 use crate::simplify;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned, ToTokens};
@@ -40,7 +41,7 @@ fn bindings(def: &ModelDef) -> TokenStream {
     quote! { #(#params)* #(#states)* }
 }
 
-fn binding(b: &Binding) -> TokenStream {
+pub(crate) fn binding(b: &Binding) -> TokenStream {
     let (pat, expr) = (&b.pat, &b.expr);
     quote_spanned! {expr.span()=> let #pat = #expr; }
 }
@@ -48,6 +49,17 @@ fn binding(b: &Binding) -> TokenStream {
 /// The statements of a reset block, ending with `__hybrid_next`, the state after the reset.
 /// All right-hand sides see the values before the reset (assignments are simultaneous).
 fn reset_block(n: usize, items: &[ResetItem], targets: &[Option<usize>]) -> TokenStream {
+    assignments(n, items, targets, quote! { *__x })
+}
+
+/// The statements of a block of simultaneous assignments to the components of `start`,
+/// ending with `__hybrid_next`, the vector after them.
+fn assignments(
+    n: usize,
+    items: &[ResetItem],
+    targets: &[Option<usize>],
+    start: TokenStream,
+) -> TokenStream {
     let mut stmts = Vec::new();
     let mut writes = Vec::new();
     for (k, (item, target)) in items.iter().zip(targets).enumerate() {
@@ -63,7 +75,7 @@ fn reset_block(n: usize, items: &[ResetItem], targets: &[Option<usize>]) -> Toke
     }
     quote! {
         #(#stmts)*
-        let mut __hybrid_next: ::hybrid::State<#n> = *__x;
+        let mut __hybrid_next: ::hybrid::State<#n> = #start;
         #(#writes)*
     }
 }
@@ -190,11 +202,7 @@ fn velocity_arm(
         .map(|(e, d)| quote_spanned! {e.span()=> let #d: f64 = #e; });
     let dv: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_e{}", k)).collect();
     let dv_exprs = diffs.iter().map(|d| simplify::sum(d));
-    let fixed_time = Names {
-        states: names.states,
-        params: names.params,
-        time_advances: false,
-    };
+    let fixed_time = Names::of_surface(names.states, names.params, &along_f, None);
     let h = &def.surfaces[s].expr;
     let normal = simplify::unit_normal(h, &fixed_time);
     // How `(fα − fβ)_k fβn / (−dn)` is computed, for the latency of the stage (every stage
@@ -529,6 +537,57 @@ fn transition_arm(
     }
 }
 
+/// The `impact_direction` arm of `mode`, over the guards of its jumps that declare an impact
+/// direction (`None` when none does). The jump whose direction and guard hold at `(t, x)`
+/// gives it (`None`, the engine's own choice from the reset, when that jump declares none);
+/// where no guard holds (a contact moves the state off the guard's condition), the first jump
+/// in that direction that declares one.
+fn impact_arm(
+    enum_name: &Ident,
+    n: usize,
+    checked: &Checked,
+    mode: &CheckedMode,
+) -> Option<TokenStream> {
+    let impact = |j: &CheckedJump| {
+        let (items, targets) = (&j.def.impact.as_ref()?.items, j.impact.as_ref()?);
+        let block = assignments(n, items, targets, quote! { ::hybrid::State::<#n>::zeros() });
+        Some(quote! { #block return ::core::option::Option::Some(__hybrid_next); })
+    };
+    let arms: Vec<TokenStream> = (0..checked.def.surfaces.len())
+        .filter_map(|s| {
+            let jumps: Vec<_> = mode.jumps.iter().filter(|j| j.surface == s).collect();
+            if jumps.iter().all(|j| j.impact.is_none()) {
+                return None;
+            }
+            let tries = jumps.iter().map(|j| {
+                let dir = direction_test(j.direction);
+                let guard = match &j.def.guard {
+                    Some(g) => quote_spanned! {g.span()=> && { let __hybrid_guard: bool = #g; __hybrid_guard } },
+                    None => quote! {},
+                };
+                let body = impact(j).unwrap_or(quote! { return ::core::option::Option::None; });
+                quote! { if #dir #guard { #body } }
+            });
+            let fallbacks = jumps.iter().filter_map(|j| {
+                let dir = direction_test(j.direction);
+                let body = impact(j)?;
+                Some(quote! { if #dir { #body } })
+            });
+            Some(quote! { #s => { #(#tries)* #(#fallbacks)* ::core::option::Option::None } })
+        })
+        .collect();
+    if arms.is_empty() {
+        return None;
+    }
+    let name = &mode.def.name;
+    Some(quote! {
+        #enum_name::#name => match __surface {
+            #(#arms)*
+            _ => ::core::option::Option::None,
+        }
+    })
+}
+
 fn watch_arm(enum_name: &Ident, checked: &Checked, mode: &CheckedMode) -> TokenStream {
     let name = &mode.def.name;
     let mut arms = Vec::new();
@@ -836,11 +895,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
     });
     let states: Vec<&Ident> = def.states.iter().map(|s| &s.name).collect();
     let params: Vec<&Ident> = def.params.iter().map(|p| &p.name).collect();
-    let names = Names {
-        states: &states,
-        params: &params,
-        time_advances: true,
-    };
+    let names = Names::of_surface(&states, &params, &along_f, Some(quote! { 1.0 }));
     let rates: Vec<Option<TokenStream>> = def
         .surfaces
         .iter()
@@ -889,6 +944,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
             }
         }
     };
+    let rate_derivative = rate_derivative_fn(checked, &enum_name, &bind);
     let watch_arms = checked
         .modes
         .iter()
@@ -917,6 +973,32 @@ pub fn expand(checked: &Checked) -> TokenStream {
                 #bind
                 match __mode {
                     #(#zeno_arms)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+        }
+    };
+    let impact_arms: Vec<_> = checked
+        .modes
+        .iter()
+        .filter_map(|m| impact_arm(&enum_name, n, checked, m))
+        .collect();
+    let impact_direction = if impact_arms.is_empty() {
+        quote! {}
+    } else {
+        quote! {
+            #[allow(unused_variables, unused_mut, unreachable_code, unreachable_patterns)]
+            fn impact_direction(
+                &self,
+                __mode: #enum_name,
+                __surface: usize,
+                __direction: ::hybrid::Direction,
+                t: f64,
+                __x: &::hybrid::State<#n>,
+            ) -> ::core::option::Option<::hybrid::State<#n>> {
+                #bind
+                match __mode {
+                    #(#impact_arms)*
                     _ => ::core::option::Option::None,
                 }
             }
@@ -965,6 +1047,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
 
             #surface_rate
 
+            #rate_derivative
+
             #filippov
 
             #[inline]
@@ -988,6 +1072,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
                     #(#transition_arms)*
                 }
             }
+
+            #impact_direction
 
             #at_zeno
 

@@ -4,15 +4,17 @@
 //! the language; use it through `hybrid::model!`.
 //!
 //! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`, with `rate` for the
-//! exact rates of the surfaces and `simplify` for the symbolic difference of two fields), each
-//! in its own module; `expand_model` runs it on a
-//! `proc_macro2::TokenStream`, so it is testable outside the compiler.
+//! exact rates of the surfaces, `rate_derivative` for the derivatives of those rates on the
+//! guards of jumps, and `simplify` for the symbolic difference of two fields), each in its own
+//! module; `expand_model` runs it on a `proc_macro2::TokenStream`, so it is testable outside
+//! the compiler.
 
 mod ast;
 mod check;
 mod expand;
 mod parse;
 mod rate;
+mod rate_derivative;
 mod simplify;
 
 use proc_macro2::TokenStream;

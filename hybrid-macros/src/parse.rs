@@ -10,7 +10,7 @@
 //! cond     := Ident ("<" | ">") "0"
 //! body     := "let" Pat "=" Expr ";"
 //!           | "d" "(" Ident ")" "=" Expr ";"
-//!           | "on" Ident Ident ("if" Expr)? "=>" Ident "{" reset* "}"
+//!           | "on" Ident Ident ("if" Expr)? "=>" Ident "{" reset* "}" ("impact" "{" reset* "}")?
 //!           | "zeno" Ident "=>" Ident "{" reset* "}"
 //! reset    := "let" Pat "=" Expr ";" | Ident "=" Expr ";"
 //! ```
@@ -27,6 +27,7 @@ mod kw {
     syn::custom_keyword!(mode);
     syn::custom_keyword!(on);
     syn::custom_keyword!(zeno);
+    syn::custom_keyword!(impact);
     syn::custom_keyword!(d);
 }
 
@@ -231,12 +232,22 @@ fn parse_body_item(input: ParseStream) -> Result<BodyItem> {
         input.parse::<Token![=>]>()?;
         let target = input.parse()?;
         let resets = parse_resets(input)?;
+        let impact = if input.peek(kw::impact) {
+            let keyword = input.parse::<kw::impact>()?.span;
+            Some(Impact {
+                keyword,
+                items: parse_resets(input)?,
+            })
+        } else {
+            None
+        };
         return Ok(BodyItem::Jump(JumpDef {
             surface,
             direction,
             guard,
             target,
             resets,
+            impact,
         }));
     }
     if input.peek(kw::zeno) {

@@ -11,18 +11,48 @@ use quote::quote;
 use syn::{BinOp, Expr, ExprBinary, ExprMethodCall, Ident, Lit, Member, UnOp};
 
 /// A derivative, with the common cases kept symbolic so the generated code stays small.
+#[derive(Clone)]
 pub enum Deriv {
     Zero,
     Expr(TokenStream),
 }
 
-/// What names mean inside a surface expression.
+/// What names mean inside an expression, and the direction the derivative is taken in.
 pub struct Names<'a> {
     pub states: &'a [&'a Ident],
     pub params: &'a [&'a Ident],
-    /// Whether `t` advances along the flow (`D t = 1`, the rate `dh/dt`) or is held (`D t = 0`,
-    /// the gradient part `∇h · f` alone).
-    pub time_advances: bool,
+    /// `D xᵢ`, the direction's component `i` (`__f[i]` for a rate along `__f`).
+    pub along: &'a dyn Fn(usize) -> TokenStream,
+    /// `D t`: `Some(1.0)` for a rate `dh/dt` along the flow, `None` when the time is held
+    /// (`D t = 0`, the gradient part `∇h · f` alone).
+    pub time: Option<TokenStream>,
+    /// Names bound by `let` in scope, innermost last, each with its derivative (`None`: one
+    /// the differentiator could not form, which makes every expression naming it opaque).
+    pub locals: &'a [(Ident, Option<Deriv>)],
+}
+
+impl<'a> Names<'a> {
+    /// The names of a surface expression (no locals), differentiated along `along` with the
+    /// time advancing at rate `time`.
+    pub fn of_surface(
+        states: &'a [&'a Ident],
+        params: &'a [&'a Ident],
+        along: &'a dyn Fn(usize) -> TokenStream,
+        time: Option<TokenStream>,
+    ) -> Self {
+        Names {
+            states,
+            params,
+            along,
+            time,
+            locals: &[],
+        }
+    }
+}
+
+/// The direction `__f`, the field value of a rate `dh/dt|f`.
+pub fn along_f(i: usize) -> TokenStream {
+    quote! { __f[#i] }
 }
 
 fn tokens(d: Deriv) -> TokenStream {
@@ -45,14 +75,17 @@ pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
         },
         Expr::Path(p) if p.qself.is_none() => {
             let ident = p.path.get_ident()?;
-            if let Some(i) = names.states.iter().position(|s| *s == ident) {
-                Deriv::Expr(quote! { __f[#i] })
+            if let Some((_, d)) = names.locals.iter().rev().find(|(name, _)| name == ident) {
+                d.clone()?
+            } else if let Some(i) = names.states.iter().position(|s| *s == ident) {
+                Deriv::Expr((names.along)(i))
             } else if names.params.contains(&ident) {
                 Deriv::Zero
-            } else if ident == "t" && names.time_advances {
-                Deriv::Expr(quote! { 1.0 })
             } else if ident == "t" {
-                Deriv::Zero
+                match &names.time {
+                    Some(d) => Deriv::Expr(d.clone()),
+                    None => Deriv::Zero,
+                }
             } else {
                 return None;
             }

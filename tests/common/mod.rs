@@ -172,6 +172,18 @@ impl Model<2, 1> for BouncingBall {
     fn surface_rate(&self, _i: usize, _t: f64, _x: &State<2>, f: &State<2>) -> f64 {
         f[0]
     }
+    /// `D r = w_v` of the rate `r = v` in flight, the guard's mode (as the macro generates it).
+    fn rate_derivative(
+        &self,
+        mode: Ball,
+        _i: usize,
+        _t: f64,
+        _x: &State<2>,
+        _dt: f64,
+        w: &State<2>,
+    ) -> Option<f64> {
+        (mode == Ball::Flight).then_some(w[1])
+    }
     fn watch(&self, mode: Ball, _i: usize) -> Watch {
         match mode {
             Ball::Flight => Watch::Falling,
@@ -239,6 +251,22 @@ impl Model<2, 1> for RodOnFloor {
     /// `d/dt (y − A sin ωt) = v − A ω cos ωt`, in the operation order the macro generates.
     fn surface_rate(&self, _i: usize, t: f64, _x: &State<2>, f: &State<2>) -> f64 {
         f[0] - self.a * ((self.omega * t).sin_cos().1 * (self.omega * 1.0))
+    }
+    /// `D r = w_v + A ω² sin(ωt) dt` of that rate along the flow of `v' = −g`, in the
+    /// operation order the macro generates.
+    fn rate_derivative(
+        &self,
+        _mode: Free,
+        _i: usize,
+        t: f64,
+        _x: &State<2>,
+        dt: f64,
+        w: &State<2>,
+    ) -> Option<f64> {
+        Some(
+            w[1] - self.a
+                * ((-(self.omega * t).sin_cos().0 * (self.omega * dt)) * (self.omega * 1.0)),
+        )
     }
     fn watch(&self, _mode: Free, _i: usize) -> Watch {
         Watch::Falling

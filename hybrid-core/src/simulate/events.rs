@@ -10,9 +10,9 @@ use crate::intersection::{
 use crate::model::{Direction, Model, State, Watch};
 use crate::root::narrow;
 use crate::sliding::{
-    contact_velocity, direction_of, exit_values, filippov_eval, gradient, known_exits, mode_field,
-    motion_eval, motion_velocity, onto_guard, probe_step, rate, two_fold, Exits, FilippovEnd,
-    StageEnd, TWO_FOLD,
+    contact_velocity, direction_of, exact_rate_derivative, exit_values, filippov_eval, gradient,
+    known_exits, mode_field, motion_eval, motion_velocity, onto_guard, probe_step, rate, two_fold,
+    Exits, FilippovEnd, StageEnd, TWO_FOLD,
 };
 use crate::stepper::{scaled_norm, Stepper};
 use crate::trajectory::{EventKind, Motion};
@@ -79,6 +79,12 @@ impl Quartic {
     fn at(&self, theta: f64) -> f64 {
         let a = self.a;
         (((a[4] * theta + a[3]) * theta + a[2]) * theta + a[1]) * theta + a[0]
+    }
+
+    /// `q''(θ)`.
+    fn curvature(&self, theta: f64) -> f64 {
+        let a = self.a;
+        (12.0 * a[4] * theta + 6.0 * a[3]) * theta + 2.0 * a[2]
     }
 
     /// `(θ, q(θ))` at the least of the minima of `q` inside `(0, 1)`: the sign changes of `q'`
@@ -225,7 +231,7 @@ where
                 None => return Ok(None),
             }
         }
-        let tol = self.time_tol(t + h) / h;
+        let tol = self.theta_tol(h);
         let root_finder = self.opt.root_finder;
         let bracket = narrow(
             |theta| self.watched_at(w, t, h, theta),
@@ -253,8 +259,18 @@ where
     /// correction `|g(½) − p(½)|`; otherwise `g` is evaluated at `θ*`, `¼` and `¾`: past zero
     /// at one of them, it is [`Interior::Past`] there (the earliest); positive but more than
     /// half its value away from `q` at one, the quartic does not represent `g` over the step
-    /// and the step must be shortened ([`Interior::Unresolved`]).
-    fn interior(&mut self, i: usize, h: f64, side: f64, ends: [f64; 4]) -> Result<Interior, Error> {
+    /// and the step must be shortened ([`Interior::Unresolved`]). So must it where `q`'s
+    /// curvature at an end is off `g`'s by enough to hide a dip below its least value
+    /// ([`Self::curvature_hides`]): a guard that oscillates inside a long step (a cam under a
+    /// free flight) can match the quartic at every sample.
+    fn interior(
+        &mut self,
+        i: usize,
+        h: f64,
+        side: f64,
+        ends: [f64; 4],
+        end: (f64, &State<N>, &State<N>),
+    ) -> Result<Interior, Error> {
         let w = Watched::Surface(i);
         let t = self.t;
         let gm = side * self.watched_at(w, t, h, 0.5)?;
@@ -271,7 +287,11 @@ where
             }
         };
         if qmin > 2.0 * q.correction.abs() {
-            return Ok(Interior::Clear);
+            return Ok(if self.curvature_hides(i, h, side, &q, qmin, end)? {
+                Interior::Unresolved
+            } else {
+                Interior::Clear
+            });
         }
         // Check the quartic where it dips and at the quarter points (away from the midpoint,
         // where it matches by construction).
@@ -285,11 +305,55 @@ where
             }
             unresolved |= (g - q.at(theta)).abs() > 0.5 * g;
         }
-        Ok(if unresolved {
-            Interior::Unresolved
-        } else {
-            Interior::Clear
-        })
+        Ok(
+            if unresolved || self.curvature_hides(i, h, side, &q, qmin, end)? {
+                Interior::Unresolved
+            } else {
+                Interior::Clear
+            },
+        )
+    }
+
+    /// Whether the quartic `q` of guard `i` over a step of size `h` (ending at `end`: time,
+    /// state, field) misses `g`'s curvature `g'' = side · h² d²h/dt²` at either end by more
+    /// than `8 margin`, `margin` its least value inside: the error `g − q` vanishes with its
+    /// slope at both ends and at the midpoint, so a curvature error `δ` at an end bends it by
+    /// about `δ/32` before the quarter point, and by more than the margin the quartic leaves.
+    /// Checked in a mode's own flow, on guards whose exact `d²h/dt²` the model gives
+    /// ([`Model::rate_derivative`]); elsewhere a difference of it would cost more than the
+    /// step.
+    fn curvature_hides(
+        &mut self,
+        i: usize,
+        h: f64,
+        side: f64,
+        q: &Quartic,
+        margin: f64,
+        (t1, x1, f1): (f64, &State<N>, &State<N>),
+    ) -> Result<bool, Error> {
+        let Motion::Mode(mode) = self.motion else {
+            return Ok(false);
+        };
+        let (t0, x0, f0) = (self.t, self.x, self.f);
+        for (theta, t, x, f) in [(0.0, t0, &x0, &f0), (1.0, t1, x1, f1)] {
+            let Some(kappa) =
+                exact_rate_derivative(self.model, mode, i, (t, 1.0), x, f, &mut self.stats)
+            else {
+                return Ok(false);
+            };
+            if (side * h * h * kappa - q.curvature(theta)).abs() > 8.0 * margin.max(0.0) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// The event tolerance in units `θ` of a step of size `h`, taken at the step's start
+    /// (the smallest over the step): a crossing located to it is within the tolerance at the
+    /// event that the tests on the surface there allow ([`super::transitions::on_surface`]). Taken at the
+    /// end, a long step located a crossing near its start past what those tests accept.
+    fn theta_tol(&self, h: f64) -> f64 {
+        self.time_tol(self.t) / h
     }
 
     /// Whether a crossing of `w` at `θ` comes before `best`: earlier by more than the event
@@ -308,7 +372,7 @@ where
         match best {
             None => true,
             Some((b, bw, _)) => {
-                let tol = self.time_tol(self.t + h) / h;
+                let tol = self.theta_tol(h);
                 theta < b - tol || (theta <= b + tol && index(w) < index(bw))
             }
         }
@@ -415,7 +479,7 @@ where
                     if g * side > 0.0 {
                         None
                     } else {
-                        let tol = self.time_tol(self.t + h) / h;
+                        let tol = self.theta_tol(h);
                         let (t0, finder) = (self.t, self.opt.root_finder);
                         let bracket = narrow(
                             |theta| self.watched_at(w, t0, h, theta),
@@ -490,7 +554,7 @@ where
                 if watched[i] == Watch::Ignore || g0 < 0.0 || (g0 == 0.0 && s0 <= 0.0) {
                     continue;
                 }
-                match self.interior(i, h, side, [g0, g1, s0, s1])? {
+                match self.interior(i, h, side, [g0, g1, s0, s1], (t1, &x1, &f1))? {
                     Interior::Clear => {}
                     Interior::Past(theta, g) => dips[i] = Some((theta, g)),
                     Interior::Unresolved => {

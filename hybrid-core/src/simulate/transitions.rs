@@ -650,15 +650,14 @@ where
 
     /// Zeno detection after a jump on guard `i` (crossed in direction `d`) into `mode`: the
     /// intervals between jumps shrink, three in a row, and fall below
-    /// `zeno_interval · max(1, |t|)`; or two in a row while the rebounds' heights `r⁺²/2|κ|` (`r⁺ = dh/dt` after
-    /// the jump, `κ = d²h/dt²` of the free flight, pressing back) fall to `10⁷ ε (1 + ‖x‖∞)`
-    /// (about `2e-9` of the state's size): the guard's value is a difference of numbers of the
+    /// `zeno_interval · max(1, |t|)`; or two in a row while the rebounds' heights `r⁺²/2|κ|`
+    /// (`r⁺ = dh/dt` after the jump, `κ = d²h/dt²` of the free flight, pressing back) fall to
+    /// `10⁷ ε (1 + ‖x‖∞)` (about `2e-9` of the state's size): the guard's value is a difference of numbers of the
     /// state's size (a floor at height `H`), and an impact located at a rebound speed `r⁺` is
     /// `ε ‖x‖/r⁺` off in time, which lower bounces would make dominate the estimate below.
     ///
-    /// The accumulation time: where two rebounds give a ratio `q = r⁺ₖ/r⁺ₖ₋₁ ∈ (0, 1)` (or
-    /// rounding turned the last into the guard, `q < 0`, taken as 0) and the flight presses
-    /// back, from the velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
+    /// The accumulation time: where two rebounds give a ratio `q = r⁺ₖ/r⁺ₖ₋₁ ∈ (0, 1)` and the
+    /// flight presses back, from the velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
     /// flights `2 r⁺ qʲ/|κ|`, exact for a constant `κ`); otherwise from the intervals, the
     /// geometric series `t + Δₖ q/(1 − q)`, `q = Δₖ/Δₖ₋₁`.
     ///
@@ -689,10 +688,11 @@ where
         }
         let kappa = rate_change(self.model, mode, i, t, &x, &f, &mut self.stats)?;
         // Two rebounds give the ratio. A rebound of zero is a landing, which `settle` turns
-        // into contact; one that rounding turned into the guard (`q < 0`) ends the series.
+        // into contact; so is one that rounding turned into the guard (`q < 0`), and a series
+        // whose rebounds alternate in sign (a guard watched both ways) has no flights.
         let q = rebound / last.rebound;
         let presses_back = kappa * d.sign() > 0.0;
-        let flights = (presses_back && q < 1.0 && q != 0.0)
+        let flights = (presses_back && q < 1.0 && q > 0.0)
             .then(|| 2.0 * (rebound / kappa).abs() / (1.0 - q.max(0.0)));
         let at_rounding =
             rebound * rebound / (2.0 * kappa.abs()) <= 1e7 * f64::EPSILON * (1.0 + x.amax());
@@ -771,11 +771,12 @@ where
         else {
             return Ok(false);
         };
-        // The bounces in between are below resolution: the samples there are the state now.
-        self.emit_outputs(tz, |_, _| x);
+        // The bounces in between are below resolution: the samples there are on the contact,
+        // moved with its velocity and put on the guard (the guard may move meanwhile).
+        self.motion = contact;
+        self.emit_outputs(tz, |_, to| x + v * (to - t));
         self.t = tz;
         self.x = x + v * (tz - t);
-        self.motion = contact;
         let _ = self.project(None)?;
         let presses = exit_values(self.model, contact, self.t, &self.x, &mut self.stats)?[0] > 0.0;
         if !presses {

@@ -1,0 +1,187 @@
+//! The derivative of a guard's rate in a direction of time and state,
+//!
+//! ```text
+//! D r = ∂r/∂t · dt + ∇r · w,   r(t, x) = dh/dt|f(t, x) = ∂h/∂t + ∇h · f(t, x),
+//! ```
+//!
+//! the rate along a mode's own field (`hybrid::Model::rate_derivative`; along the flow it is
+//! `d²h/dt²`). It is forward-mode symbolic differentiation of a straight-line program: the
+//! mode's body (each `let` and each field component followed by its derivative, [`crate::rate`])
+//! and then the surface's rate, whose field components are locals with known derivatives.
+//!
+//! The mode's body runs in a block of its own, so that its `let`s cannot shadow the states
+//! and parameters the surface's rate names. A `let` whose pattern is not a plain name gives up
+//! the whole mode (its names would be untracked); a `let` or field component the
+//! differentiator cannot form only makes the guards that need it fall back to the engine's
+//! difference.
+
+use crate::ast::{BodyItem, ModelDef};
+use crate::check::{Checked, CheckedMode};
+use crate::expand::binding;
+use crate::rate::{derivative, Deriv, Names};
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote, quote_spanned};
+use syn::spanned::Spanned;
+use syn::{Expr, Ident, Pat, Type};
+
+/// The name a plain `let` pattern binds (`name`, `mut name`, `name: T`), and whether its
+/// value is real (`f64` or no type given; other types only carry constants).
+fn bound_name(pat: &Pat) -> Option<(&Ident, bool)> {
+    match pat {
+        Pat::Ident(p) if p.by_ref.is_none() && p.subpat.is_none() => Some((&p.ident, true)),
+        Pat::Type(p) => {
+            let real =
+                matches!(&*p.ty, Type::Path(t) if t.qself.is_none() && t.path.is_ident("f64"));
+            bound_name(&p.pat).map(|(name, _)| (name, real))
+        }
+        _ => None,
+    }
+}
+
+/// The binding `let name: f64 = d;` of a derivative, and the derivative as that name.
+fn bind_derivative(name: Ident, d: Option<Deriv>, stmts: &mut Vec<TokenStream>) -> Option<Deriv> {
+    match d? {
+        Deriv::Zero => Some(Deriv::Zero),
+        Deriv::Expr(e) => {
+            stmts.push(quote! { let #name: f64 = #e; });
+            Some(Deriv::Expr(quote! { #name }))
+        }
+    }
+}
+
+/// The `match __mode` arm of `rate_derivative` for `mode`, over the guards of its jumps the
+/// macro can differentiate (`None` when there is none).
+fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<TokenStream> {
+    let n = def.states.len();
+    let states: Vec<&Ident> = def.states.iter().map(|s| &s.name).collect();
+    let params: Vec<&Ident> = def.params.iter().map(|p| &p.name).collect();
+    let along_w = |i: usize| quote! { __w[#i] };
+    let time = Some(quote! { __dt });
+    let mut locals: Vec<(Ident, Option<Deriv>)> = Vec::new();
+    let mut stmts = Vec::new();
+    let mut field_derivs: Vec<Option<Deriv>> = vec![None; n];
+    let mut components = mode.derivatives.iter();
+    for (k, item) in mode.def.body.iter().enumerate() {
+        let names = Names {
+            states: &states,
+            params: &params,
+            along: &along_w,
+            time: time.clone(),
+            locals: &locals,
+        };
+        match item {
+            BodyItem::Let(b) => {
+                stmts.push(binding(b));
+                let (name, real) = bound_name(&b.pat)?;
+                let d = derivative(&b.expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
+                let d = bind_derivative(format_ident!("__hybrid_dl{}", k), d, &mut stmts);
+                locals.push((name.clone(), d));
+            }
+            BodyItem::Derivative { expr, .. } => {
+                let i = *components.next()?;
+                let f = format_ident!("__hybrid_f{}", i);
+                stmts.push(quote_spanned! {expr.span()=> let #f: f64 = #expr; });
+                let d = derivative(expr, &names);
+                field_derivs[i] = bind_derivative(format_ident!("__hybrid_df{}", i), d, &mut stmts);
+            }
+            BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
+        }
+    }
+    // The surface's rate with the field components as locals of known derivative.
+    let along_f = |j: usize| {
+        let f = format_ident!("__hybrid_f{}", j);
+        quote! { #f }
+    };
+    let field_locals: Vec<(Ident, Option<Deriv>)> = field_derivs
+        .iter()
+        .enumerate()
+        .map(|(j, d)| (format_ident!("__hybrid_f{}", j), d.clone()))
+        .collect();
+    let mut guards: Vec<usize> = mode.jumps.iter().map(|j| j.surface).collect();
+    guards.sort_unstable();
+    guards.dedup();
+    let arms: Vec<TokenStream> = guards
+        .into_iter()
+        .filter_map(|s| {
+            let rate_names = Names::of_surface(&states, &params, &along_f, Some(quote! { 1.0 }));
+            let rate = match derivative(&def.surfaces[s].expr, &rate_names)? {
+                Deriv::Zero => return Some(quote! { #s => ::core::option::Option::Some(0.0), }),
+                Deriv::Expr(r) => syn::parse2::<Expr>(r).ok()?,
+            };
+            let names = Names {
+                states: &states,
+                params: &params,
+                along: &along_w,
+                time: time.clone(),
+                locals: &field_locals,
+            };
+            let d = match derivative(&rate, &names)? {
+                Deriv::Zero => quote! { 0.0 },
+                Deriv::Expr(d) => d,
+            };
+            Some(quote! { #s => ::core::option::Option::Some(#d), })
+        })
+        .collect();
+    if arms.is_empty() {
+        return None;
+    }
+    let f: Vec<Ident> = (0..n).map(|j| format_ident!("__hybrid_f{}", j)).collect();
+    let df: Vec<TokenStream> = field_derivs
+        .iter()
+        .map(|d| match d {
+            Some(Deriv::Expr(e)) => e.clone(),
+            _ => quote! { 0.0 },
+        })
+        .collect();
+    let df_names: Vec<Ident> = (0..n).map(|j| format_ident!("__hybrid_df{}", j)).collect();
+    let name = &mode.def.name;
+    Some(quote! {
+        #enum_name::#name => {
+            let (__hybrid_fs, __hybrid_dfs): ([f64; #n], [f64; #n]) = {
+                #(#stmts)*
+                ([#(#f),*], [#(#df),*])
+            };
+            let [#(#f),*] = __hybrid_fs;
+            let [#(#df_names),*] = __hybrid_dfs;
+            match __surface {
+                #(#arms)*
+                _ => ::core::option::Option::None,
+            }
+        }
+    })
+}
+
+/// The `rate_derivative` method of the contract, or nothing when no guard of a jump can be
+/// differentiated (the engine's difference is then the default).
+pub fn rate_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStream) -> TokenStream {
+    let def = checked.def;
+    let n = def.states.len();
+    let arms: Vec<TokenStream> = checked
+        .modes
+        .iter()
+        .filter_map(|m| mode_arm(enum_name, def, m))
+        .collect();
+    if arms.is_empty() {
+        return quote! {};
+    }
+    quote! {
+        /// `D r = ∂r/∂t dt + ∇r · w` of the rate `r = dh/dt|f_mode` on the guards of jumps,
+        /// differentiated by the macro; `None` (the engine's difference) elsewhere.
+        #[allow(unused_variables, unused_parens, unreachable_patterns, clippy::all)]
+        fn rate_derivative(
+            &self,
+            __mode: #enum_name,
+            __surface: usize,
+            t: f64,
+            __x: &::hybrid::State<#n>,
+            __dt: f64,
+            __w: &::hybrid::State<#n>,
+        ) -> ::core::option::Option<f64> {
+            #bind
+            match __mode {
+                #(#arms)*
+                _ => ::core::option::Option::None,
+            }
+        }
+    }
+}
