@@ -152,6 +152,7 @@ hybrid::model! {
             d(y) = 0.0;
             d(z) = 0.0;
             on floor rising => Quiet { y = 1.0; }
+            on ring falling => Quiet { x = 0.0; y = 0.0; }
         }
     }
 }
@@ -221,6 +222,36 @@ fn rate_derivatives_on_guards_match_an_independent_difference() {
             m.rate_derivative(Quiet, Guards::FLOOR, t, &x, 1.0, &x),
             Some(a * w * w * (w * t).sin())
         );
-        assert_eq!(m.rate_derivative(Quiet, Guards::RING, t, &x, 1.0, &x), None);
+        // Quiet's ring: `r = ∇h · 0 = 0`, differentiated to an exact zero.
+        assert_eq!(
+            m.rate_derivative(Quiet, Guards::RING, t, &x, 1.0, &x),
+            Some(0.0)
+        );
     }
+}
+
+/// A reset that assigns one state changes only that state, so the macro declares the impact
+/// direction along it (every column of the reset's `DR − I` lies there); a reset of two states
+/// leaves the choice to the engine.
+#[test]
+fn a_reset_of_one_state_acts_along_it() {
+    use hybrid::Direction::{Falling, Rising};
+    use GuardsMode::*;
+    let m = Guards::default();
+    let (t, x) = (0.4, vector![0.3, -0.2, 0.9]);
+    let along = |k: usize| {
+        Some(hybrid::State::<3>::from_fn(|i, _| {
+            f64::from(u8::from(i == k))
+        }))
+    };
+    let impact = |mode, i, d| m.impact_direction(mode, i, d, t, &x);
+    assert_eq!(impact(Free, Guards::FLOOR, Falling), along(1));
+    assert_eq!(impact(Free, Guards::RING, Rising), along(0));
+    assert_eq!(impact(Free, Guards::SLOPE, Rising), along(2));
+    assert_eq!(impact(Shady, Guards::FLOOR, Rising), along(1));
+    assert_eq!(impact(Quiet, Guards::FLOOR, Rising), along(1));
+    assert_eq!(impact(Quiet, Guards::RING, Falling), None);
+    // No jump on the guard in that mode, or none in that direction.
+    assert_eq!(impact(Tuple, Guards::RING, Falling), None);
+    assert_eq!(impact(Shady, Guards::FLOOR, Falling), None);
 }

@@ -5,9 +5,12 @@
 //! (BENCHMARKS.md, section 2). Shared by `benches/sliding_cost.rs`, which prints the table after
 //! its criterion groups, and `examples/sliding_ratio.rs`, which compares versions of the engine.
 //!
-//! The problems: the evaporator from the start of its sliding for 200 time units, and the 2-D
+//! The problems: the evaporator from the start of its sliding for 200 time units, the 2-D
 //! closed-form system sliding from `t = 1` to `t = 1.7` (also from `t = 1` to `1 + 1e-7`, one
-//! step: the fixed cost of a run). Both files that include this one declare `mod models`.
+//! step: the fixed cost of a run), and a contact: a mass riding a platform `a sin ωt` after an
+//! impact (`e = ½`) from `t = 0` to `0.09`, before its lift-off at `0.0961`, against its
+//! contact motion written out as a smooth mode (`y' = v`, `v' = c''(t)`). Both files that
+//! include this one declare `mod models`.
 
 use crate::models::evaporator::{
     Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
@@ -15,9 +18,41 @@ use crate::models::evaporator::{
 use crate::models::filippov2d::{
     Filippov2d, Filippov2dMode, Filippov2dOnSurface, Filippov2dOnSurfaceMode,
 };
-use hybrid::{simulate, Options};
+use hybrid::{simulate, Motion, Options};
 use std::hint::black_box;
 use std::time::Instant;
+
+hybrid::model! {
+    /// A mass over a platform `a sin ωt`, Newton's impact law with restitution `e`.
+    model Rider {
+        param g: f64 = 9.81;
+        param e: f64 = 0.5;
+        param a: f64 = 0.5;
+        param w: f64 = 6.0;
+        state y, v;
+        surface gap = y - a * (w * t).sin();
+        mode Free {
+            d(y) = v;
+            d(v) = -g;
+            on gap falling => Free {
+                v = a * w * (w * t).cos() - e * (v - a * w * (w * t).cos());
+            }
+        }
+    }
+}
+
+hybrid::model! {
+    /// The rider's contact motion as a smooth mode: `y' = v`, `v' = c''(t) = −a ω² sin ωt`.
+    model RiderOnPlatform {
+        param a: f64 = 0.5;
+        param w: f64 = 6.0;
+        state y, v;
+        mode Riding {
+            d(y) = v;
+            d(v) = -a * w * w * (w * t).sin();
+        }
+    }
+}
 
 /// The fastest of `rounds` batches of `n` calls of each of `runs`, interleaved, in µs per call.
 fn fastest<const K: usize>(rounds: usize, runs: [(usize, &dyn Fn()); K]) -> [f64; K] {
@@ -58,7 +93,25 @@ pub fn sliding_ratios(rounds: usize) -> String {
         let run = simulate(black_box(&Filippov2dOnSurface), mode, 1.0, z0, t_end, &opts);
         black_box(run.expect("the reduced ODE runs"));
     };
-    let [ev, ev_reduced, d2, d2_reduced, d2_one, d2_one_reduced] = fastest(
+    let rider = Rider::default();
+    let on_platform = RiderOnPlatform::default();
+    let c0 = Rider::state(0.0, rider.a * rider.w);
+    let engine_contact = || simulate(&rider, RiderMode::Free, 0.0, c0, 0.09, &opts);
+    let reduced_contact = || {
+        simulate(
+            &on_platform,
+            RiderOnPlatformMode::Riding,
+            0.0,
+            c0,
+            0.09,
+            &opts,
+        )
+    };
+    // Both follow the same motion: checked before timing.
+    let (full, red) = (engine_contact().unwrap(), reduced_contact().unwrap());
+    assert!(matches!(full.last.motion, Motion::Constrained { .. }));
+    assert!((full.last.x - red.last.x).amax() < 1e-8);
+    let [ev, ev_reduced, d2, d2_reduced, d2_one, d2_one_reduced, ct, ct_reduced] = fastest(
         rounds,
         [
             (200, &|| {
@@ -74,15 +127,23 @@ pub fn sliding_ratios(rounds: usize) -> String {
             (2000, &|| reduced_2d(1.7)),
             (2000, &|| engine_2d(1.0 + 1e-7)),
             (2000, &|| reduced_2d(1.0 + 1e-7)),
+            (1000, &|| {
+                black_box(black_box(&engine_contact)().expect("the rider rides"));
+            }),
+            (1000, &|| {
+                black_box(black_box(&reduced_contact)().expect("the smooth mode runs"));
+            }),
         ],
     );
     format!(
         "fastest of {rounds} interleaved batches, µs per run (engine / reduced ODE = ratio)\n\
          evaporator, 200 time units: {ev:.3} / {ev_reduced:.3} = {:.3}\n\
          2-D, t = 1 to 1.7:          {d2:.3} / {d2_reduced:.3} = {:.3}\n\
-         2-D, one step (fixed cost): {d2_one:.3} / {d2_one_reduced:.3} = {:.3}\n",
+         2-D, one step (fixed cost): {d2_one:.3} / {d2_one_reduced:.3} = {:.3}\n\
+         contact, rider to t = 0.09: {ct:.3} / {ct_reduced:.3} = {:.3}\n",
         ev / ev_reduced,
         d2 / d2_reduced,
-        d2_one / d2_one_reduced
+        d2_one / d2_one_reduced,
+        ct / ct_reduced
     )
 }

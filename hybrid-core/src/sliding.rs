@@ -179,6 +179,8 @@ pub(crate) enum StageEnd<const N: usize> {
     Filippov(FilippovEnd<N>),
     /// Sliding on an intersection: its exit values.
     Intersection(Exits),
+    /// A contact: its exit values.
+    Contact(Exits),
 }
 
 /// What the driver keeps of a Filippov point: the normal components (the exit values) and the
@@ -600,9 +602,21 @@ where
     Ok(best.filter(|&(a, _)| a > 0.0).map(|(_, d)| d))
 }
 
+/// A contact's velocity at a point, with what its projection and exit need.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ContactPoint<const N: usize> {
+    /// The contact velocity `v = f + μ d`.
+    pub v: State<N>,
+    /// The impact direction `d`.
+    pub d: State<N>,
+    /// What `μ` acts on: `D_d r` (second order) or `∇h · d` (first order).
+    pub along_d: f64,
+    /// How the free field presses into the guard: `D_f r` (second order) or `r_f` (first).
+    pub push: f64,
+}
+
 /// The contact velocity `v = f + μ d` of a constrained motion of contact order `order` on
-/// guard `surface` (module docs), `f` the field of `mode` at `(t, x)`, with the impact
-/// direction `d` and, for a second-order contact, `D_d r` (for the projection).
+/// guard `surface` (module docs), `f` the field of `mode` at `(t, x)` ([`ContactPoint`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
     model: &Md,
@@ -614,7 +628,7 @@ pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
     x: &State<N>,
     f: &State<N>,
     stats: &mut Stats,
-) -> Result<(State<N>, State<N>, f64), Error>
+) -> Result<ContactPoint<N>, Error>
 where
     Md: Model<N, S>,
 {
@@ -638,7 +652,12 @@ where
     };
     let v = f - d * (push / along_d);
     if v.iter().all(|c| c.is_finite()) {
-        Ok((v, d, along_d))
+        Ok(ContactPoint {
+            v,
+            d,
+            along_d,
+            push,
+        })
     } else {
         Err(no_direction())
     }
@@ -686,8 +705,11 @@ where
         } => {
             let f = mode_field(model, mode, t, x, stats)?;
             let d = direction_of(direction);
-            let (v, _, _) = contact_velocity(model, mode, surface, d, order, t, x, &f, stats)?;
-            Ok((v, None))
+            let c = contact_velocity(model, mode, surface, d, order, t, x, &f, stats)?;
+            Ok((
+                c.v,
+                Some(StageEnd::Contact(contact_exits(direction, c.push))),
+            ))
         }
     }
 }
@@ -704,6 +726,14 @@ where
     Md: Model<N, S>,
 {
     Ok(motion_eval(model, motion, t, x, stats)?.0)
+}
+
+/// The exit values `[direction · push, +∞, …]` of a contact whose free field presses into its
+/// guard at `push` (`D_f r` or `r_f`).
+fn contact_exits(direction: i8, push: f64) -> Exits {
+    let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+    e[0] = f64::from(direction) * push;
+    e
 }
 
 /// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
@@ -726,7 +756,8 @@ pub(crate) fn known_exits<M, const N: usize>(
         (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
             Some(filippov_exits(alpha_side, p))
         }
-        (Motion::Intersection { .. }, Some(StageEnd::Intersection(e))) => Some(*e),
+        (Motion::Intersection { .. }, Some(StageEnd::Intersection(e)))
+        | (Motion::Constrained { .. }, Some(StageEnd::Contact(e))) => Some(*e),
         _ => None,
     }
 }
@@ -803,9 +834,7 @@ where
             } else {
                 rate(model, mode, surface, t, x, &f, stats)?
             };
-            let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
-            e[0] = f64::from(direction) * r;
-            Ok(e)
+            Ok(contact_exits(direction, r))
         }
     }
 }

@@ -212,6 +212,41 @@ impl ::hybrid::Model<2usize, 1usize> for BouncingBall {
             }
         }
     }
+    #[allow(unused_variables, unused_mut, unreachable_code, unreachable_patterns)]
+    fn impact_direction(
+        &self,
+        __mode: BouncingBallMode,
+        __surface: usize,
+        __direction: ::hybrid::Direction,
+        t: f64,
+        __x: &::hybrid::State<2usize>,
+    ) -> ::core::option::Option<::hybrid::State<2usize>> {
+        let g: f64 = self.g;
+        let e: f64 = self.e;
+        let height: f64 = __x[0usize];
+        let velocity: f64 = __x[1usize];
+        match __mode {
+            BouncingBallMode::Flight => {
+                match __surface {
+                    0usize => {
+                        if __direction == ::hybrid::Direction::Falling {
+                            let mut __hybrid_d = ::hybrid::State::<2usize>::zeros();
+                            __hybrid_d[1usize] = 1.0;
+                            return ::core::option::Option::Some(__hybrid_d);
+                        }
+                        if __direction == ::hybrid::Direction::Falling {
+                            let mut __hybrid_d = ::hybrid::State::<2usize>::zeros();
+                            __hybrid_d[1usize] = 1.0;
+                            return ::core::option::Option::Some(__hybrid_d);
+                        }
+                        ::core::option::Option::None
+                    }
+                    _ => ::core::option::Option::None,
+                }
+            }
+            _ => ::core::option::Option::None,
+        }
+    }
     #[allow(unused_variables, unreachable_patterns)]
     fn at_zeno(
         &self,

@@ -538,10 +538,12 @@ fn transition_arm(
 }
 
 /// The `impact_direction` arm of `mode`, over the guards of its jumps that declare an impact
-/// direction (`None` when none does). The jump whose direction and guard hold at `(t, x)`
-/// gives it (`None`, the engine's own choice from the reset, when that jump declares none);
-/// where no guard holds (a contact moves the state off the guard's condition), the first jump
-/// in that direction that declares one.
+/// direction (`None` when none does): the `impact { … }` block, or, without one, the unit
+/// vector of the one state a reset assigns (its `DR − I` has no other row, so every column
+/// lies along that state). The jump whose direction and guard hold at `(t, x)` gives it
+/// (`None`, the engine's own choice from the reset, when that jump has none); where no guard
+/// holds (a contact moves the state off the guard's condition), the first jump in that
+/// direction that has one.
 fn impact_arm(
     enum_name: &Ident,
     n: usize,
@@ -549,14 +551,27 @@ fn impact_arm(
     mode: &CheckedMode,
 ) -> Option<TokenStream> {
     let impact = |j: &CheckedJump| {
-        let (items, targets) = (&j.def.impact.as_ref()?.items, j.impact.as_ref()?);
-        let block = assignments(n, items, targets, quote! { ::hybrid::State::<#n>::zeros() });
+        let Some((impact, targets)) = j.def.impact.as_ref().zip(j.impact.as_ref()) else {
+            // A reset of one state changes only that state: every column of `DR − I` lies
+            // along it.
+            let mut assigned = j.resets.iter().flatten();
+            let (Some(k), None) = (assigned.next(), assigned.next()) else {
+                return None;
+            };
+            return Some(quote! {
+                let mut __hybrid_d = ::hybrid::State::<#n>::zeros();
+                __hybrid_d[#k] = 1.0;
+                return ::core::option::Option::Some(__hybrid_d);
+            });
+        };
+        let zeros = quote! { ::hybrid::State::<#n>::zeros() };
+        let block = assignments(n, &impact.items, targets, zeros);
         Some(quote! { #block return ::core::option::Option::Some(__hybrid_next); })
     };
     let arms: Vec<TokenStream> = (0..checked.def.surfaces.len())
         .filter_map(|s| {
             let jumps: Vec<_> = mode.jumps.iter().filter(|j| j.surface == s).collect();
-            if jumps.iter().all(|j| j.impact.is_none()) {
+            if jumps.iter().all(|j| impact(j).is_none()) {
                 return None;
             }
             let tries = jumps.iter().map(|j| {

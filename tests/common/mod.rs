@@ -184,6 +184,17 @@ impl Model<2, 1> for BouncingBall {
     ) -> Option<f64> {
         (mode == Ball::Flight).then_some(w[1])
     }
+    /// The reset assigns `v` alone: the impact acts along it (as the macro declares it).
+    fn impact_direction(
+        &self,
+        mode: Ball,
+        _i: usize,
+        _d: Direction,
+        _t: f64,
+        _x: &State<2>,
+    ) -> Option<State<2>> {
+        (mode == Ball::Flight).then_some(vector![0.0, 1.0])
+    }
     fn watch(&self, mode: Ball, _i: usize) -> Watch {
         match mode {
             Ball::Flight => Watch::Falling,
@@ -267,6 +278,17 @@ impl Model<2, 1> for RodOnFloor {
             w[1] - self.a
                 * ((-(self.omega * t).sin_cos().0 * (self.omega * dt)) * (self.omega * 1.0)),
         )
+    }
+    /// The reset assigns `v` alone: the impact acts along it (as the macro declares it).
+    fn impact_direction(
+        &self,
+        _mode: Free,
+        _i: usize,
+        _d: Direction,
+        _t: f64,
+        _x: &State<2>,
+    ) -> Option<State<2>> {
+        Some(vector![0.0, 1.0])
     }
     fn watch(&self, _mode: Free, _i: usize) -> Watch {
         Watch::Falling

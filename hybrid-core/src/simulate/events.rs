@@ -752,9 +752,8 @@ where
                     let f = mode_field(m, mode, t, &x, &mut self.stats)?;
                     let r = rate(m, mode, surface, t, &x, &f, &mut self.stats)?;
                     let dir = direction_of(direction);
-                    let (_, d, along_d) =
-                        contact_velocity(m, mode, surface, dir, 2, t, &x, &f, &mut self.stats)?;
-                    let dx = d * (r / along_d);
+                    let c = contact_velocity(m, mode, surface, dir, 2, t, &x, &f, &mut self.stats)?;
+                    let dx = c.d * (r / c.along_d);
                     if dx.iter().all(|v| v.is_finite()) {
                         self.x -= dx;
                     }

@@ -324,13 +324,11 @@ impl<Md, const N: usize, const S: usize> Rhs<N> for ConstrainedStage<'_, Md, N, 
 where
     Md: Model<N, S>,
 {
-    type Extra = ();
+    /// The contact's exit values, for the end of the step.
+    type Extra = Option<StageEnd<N>>;
 
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, ()), Error> {
-        Ok((
-            motion_velocity(self.model, self.motion, t, x, self.stats)?,
-            (),
-        ))
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Self::Extra), Error> {
+        motion_eval(self.model, self.motion, t, x, self.stats)
     }
 
     /// `N − 1`: the motion keeps the state on the guard.
@@ -648,7 +646,7 @@ where
                         stats,
                     };
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
-                    (a.x, a.f.map(|(f, ())| (f, None)), a.error)
+                    (a.x, a.f, a.error)
                 }
             };
             if self.stepper.adaptive() {

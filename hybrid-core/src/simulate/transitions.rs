@@ -767,10 +767,12 @@ where
             order: 2,
         };
         let f = mode_field(self.model, mode, t, &x, &mut self.stats)?;
-        let Ok((v, _, _)) = contact_velocity(self.model, mode, i, d, 2, t, &x, &f, &mut self.stats)
+        let Ok(contact_point) =
+            contact_velocity(self.model, mode, i, d, 2, t, &x, &f, &mut self.stats)
         else {
             return Ok(false);
         };
+        let v = contact_point.v;
         // The bounces in between are below resolution: the samples there are on the contact,
         // moved with its velocity and put on the guard (the guard may move meanwhile).
         self.motion = contact;
