@@ -83,8 +83,8 @@ pub use hybrid_core::*;
 /// [`rate_by_difference`]. On the guards of every mode's jumps, `rate_derivative` is the
 /// derivative of that rate along any direction `(dt, w)` of time and state (`d²h/dt²` along the
 /// flow), by forward symbolic differentiation of the mode's `let`s and field components; a
-/// `let` with a pattern other than a name, or a value it cannot differentiate, leaves the
-/// guards that need it to the engine's difference. For every surface and pair of region modes that meet across it,
+/// value it cannot differentiate leaves the guards that need it to the engine's difference,
+/// and a `let` with a pattern other than a name (a tuple) the whole mode. For every surface and pair of region modes that meet across it,
 /// `filippov_point` evaluates both fields in one function, and `filippov_velocity` gives
 /// Filippov's sliding velocity from the symbolic difference of the two fields: terms they share
 /// cancel before anything is evaluated (when both modes bind the same `let`s), so a sliding

@@ -83,7 +83,7 @@ hybrid::model! {
             on gap falling => Free {
                 v = a * w * (w * t).cos() - e * (v - a * w * (w * t).cos());
                 s = v;
-            } impact { v = 1.0; }
+            } impact { let unit = 1.0; v = unit; }
         }
     }
 }

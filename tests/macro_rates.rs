@@ -110,8 +110,9 @@ fn fused_filippov_points_equal_the_generic_evaluation() {
 }
 
 hybrid::model! {
-    /// Jumps on guards of every supported form, with `let`s that shadow a state, a `let` the
-    /// differentiator cannot see through and one whose pattern it does not track.
+    /// Jumps on guards of every supported form, with `let`s that shadow a state or a
+    /// parameter (by a function of itself), a `let` the differentiator cannot see through and
+    /// one whose pattern it does not track.
     model Guards {
         param a: f64 = 1.3;
         param w: f64 = 2.0;
@@ -120,6 +121,7 @@ hybrid::model! {
         surface ring = x * x + y * y - 1.0;
         surface slope = z / (1.0 + x * x) - t;
         surface opaque = helper(x) - z;
+        surface bowl = x.powi(2) + y.abs() - 2.0;
         mode Free {
             let x = x + 0.5 * t;
             let s = (w * x).cos();
@@ -131,6 +133,16 @@ hybrid::model! {
             on ring either => Free { x = -x; }
             on slope rising => Free { z = 0.0; }
             on opaque rising => Free { z = 1.0; }
+            on bowl falling => Free { z = 0.5; }
+        }
+        mode Shadow {
+            let y = y * y;
+            let a = a * (1.0 + x);
+            d(x) = y;
+            d(y) = a * z;
+            d(z) = -x;
+            on floor falling => Shadow { y = 0.0; }
+            on bowl rising => Shadow { x = 0.0; }
         }
         mode Shady {
             let u = helper(y);
@@ -189,22 +201,38 @@ fn rate_derivatives_on_guards_match_an_independent_difference() {
         (2.5, vector![0.9, 0.5, 1.4]),
     ];
     for (t, x) in points {
-        let flow = m.field(Free, t, &x);
-        for (dt, w) in [(1.0, flow), (0.0, vector![0.0, 1.0, 0.0]), (0.7, x)] {
-            for i in 0..3 {
-                let exact = m
-                    .rate_derivative(Free, i, t, &x, dt, &w)
-                    .expect("the guards of Free are differentiable");
-                let reference = rate_derivative_by_difference(&m, Free, i, t, &x, dt, &w);
-                assert!(
-                    (exact - reference).abs() <= 1e-9 * reference.abs().max(1.0),
-                    "{}: {exact} vs {reference} at t = {t}, dt = {dt}",
-                    Guards::SURFACE_NAMES[i]
-                );
+        for (mode, guards) in [
+            (
+                Free,
+                &[Guards::FLOOR, Guards::RING, Guards::SLOPE, Guards::BOWL][..],
+            ),
+            (Shadow, &[Guards::FLOOR, Guards::BOWL]),
+        ] {
+            let flow = m.field(mode, t, &x);
+            for (dt, w) in [(1.0, flow), (0.0, vector![0.0, 1.0, 0.0]), (0.7, x)] {
+                for &i in guards {
+                    let exact = m
+                        .rate_derivative(mode, i, t, &x, dt, &w)
+                        .expect("these guards are differentiable");
+                    let reference = rate_derivative_by_difference(&m, mode, i, t, &x, dt, &w);
+                    assert!(
+                        (exact - reference).abs() <= 1e-9 * reference.abs().max(1.0),
+                        "{mode} {}: {exact} vs {reference} at t = {t}, dt = {dt}",
+                        Guards::SURFACE_NAMES[i]
+                    );
+                }
             }
-            // No exact rate, no exact derivative; nor for a surface that is no guard of Free.
-            assert_eq!(m.rate_derivative(Free, Guards::OPAQUE, t, &x, dt, &w), None);
         }
+        // No exact rate, no exact derivative; nor for a surface that is no guard of the mode.
+        let flow = m.field(Free, t, &x);
+        assert_eq!(
+            m.rate_derivative(Free, Guards::OPAQUE, t, &x, 1.0, &flow),
+            None
+        );
+        assert_eq!(
+            m.rate_derivative(Shadow, Guards::RING, t, &x, 1.0, &flow),
+            None
+        );
         // Shady's floor needs only `d(y) = 1`: `r = 1 − a w cos(w t)`, `D r = a w² sin(w t) dt`.
         let (a, w) = (m.a, m.w);
         for dt in [1.0, 0.0, -0.4] {

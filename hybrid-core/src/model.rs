@@ -198,9 +198,11 @@ pub trait Model<const N: usize, const S: usize> {
     ///
     /// Along the flow (`dt = 1`, `w = f_mode(t, x)`) it is the second derivative `d²h_i/dt²`;
     /// along an impact direction (`dt = 0`, `w = d`) it is what the multiplier of a contact
-    /// acts on. The engine asks for it on the guards of jumps only: whether a rebound comes
-    /// back, the multiplier `μ = −D_f r / D_d r` of a position-level contact, and where that
-    /// contact lifts off (where `D_f r` changes sign).
+    /// acts on. The engine asks for it on the guards of jumps: whether a rebound comes back,
+    /// the multiplier `μ = −D_f r / D_d r` of a position-level contact, and where that
+    /// contact lifts off (where `D_f r` changes sign); and, along the flow, on every surface
+    /// a mode watches, to check that a step's model of the surface has its curvature at the
+    /// step's ends (a guard oscillating inside a long step).
     ///
     /// `None` (the default) lets the engine difference the rate: Richardson-extrapolated
     /// central differences with a time step `τ = ε^{1/4} min(1, (1+‖x‖∞)/(1+‖f‖∞))`, at most

@@ -25,7 +25,8 @@
 //! first-order contact (the field crosses the guard at a rate) `dh/dt = 0` along `v`,
 //! `μ = −r_f / (∇h · d)`; for a second-order one (a position-level contact, `h = dh/dt = 0`)
 //! `d²h/dt² = 0` along `v`, `μ = −D_f r / D_d r`, with `r = dh/dt|f` the rate and `D_w` its
-//! derivative along `w`, by central differences of the rate (`τ` of [`rate_step`]). The
+//! derivative along `w`: the model's own ([`Model::rate_derivative`], exact from `model!`),
+//! else Richardson-extrapolated central differences of the rate (`τ` of [`rate_step`]). The
 //! motion is the same for every restitution `e`: `R` only supplies `d`. It lasts while `f`
 //! keeps pressing into the guard (`μ` keeps its sign), which the exit function
 //! `direction · r_f` (first order) or `direction · D_f r` (second order) watches: its zero is
@@ -932,9 +933,11 @@ where
 }
 
 /// Rate of `h_i` along `f` with an error estimate, for decisions at a surface: central
-/// differences with steps `δ` and `2δ` (`δ` as in [`Model::surface_rate`]); the estimate is
-/// `|r_δ − r_2δ|` (four times the `O(δ²)` truncation error of `r_δ`) plus the rounding
-/// `4ε max(|h|, 1 + ‖x‖∞)/δ` (the terms of `h` are of the state's size where `h` is small). Evaluates `h` directly, so it is meaningful whatever `surface_rate` does.
+/// differences with steps `δ` and `2δ`, `δ = ε^{1/3} (1+‖x‖∞)/(1+‖f‖∞)` (not capped like
+/// [`crate::rate_by_difference`]'s: a longer step only makes the estimate more cautious); the
+/// estimate is `|r_δ − r_2δ|` (four times the `O(δ²)` truncation error of `r_δ`) plus the
+/// rounding `4ε max(|h|, 1 + ‖x‖∞)/δ` (the terms of `h` are of the state's size where `h` is
+/// small). Evaluates `h` directly, so it is meaningful whatever `surface_rate` does.
 pub(crate) fn rate_estimate<Md, const N: usize, const S: usize>(
     model: &Md,
     i: usize,

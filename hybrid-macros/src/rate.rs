@@ -3,8 +3,10 @@
 //!
 //! Supported: literals, states (`D xᵢ = fᵢ`), parameters (`D p = 0`), the time (`D t = 1`),
 //! parentheses, unary minus, `+ − * /`, and the methods `sin cos tan exp ln sqrt abs`,
-//! `powi(n)`, `powf(c)` (constant `c`) and `sin_cos().0 / .1`. Anything else (a call of a user
-//! function, a block, a `let`) makes the surface fall back to the engine's central difference.
+//! `powi(n)`, `powf(c)` (constant `c`) and `sin_cos().0 / .1`; and, so that rates can be
+//! differentiated again, `signum` (`D = 0` where it is differentiable) and casts of constants.
+//! Anything else (a call of a user function, a block, a `let`) makes the surface fall back to
+//! the engine's central difference.
 
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -100,6 +102,8 @@ pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
             _ => return None,
         },
         Expr::Binary(b) => binary(b, names)?,
+        // `(n) as f64` of a constant (the factor of `powi`'s derivative).
+        Expr::Cast(c) if is_constant(&c.expr, names) => Deriv::Zero,
         Expr::MethodCall(m) => method(m, None, names)?,
         Expr::Field(f) => {
             // `a.sin_cos().0` and `.1`.
@@ -166,6 +170,10 @@ fn method(m: &ExprMethodCall, part: Option<u32>, names: &Names) -> Option<Deriv>
         Deriv::Expr(d) => d,
     };
     let name = m.method.to_string();
+    if name == "signum" && m.args.is_empty() && part.is_none() {
+        // Piecewise constant: zero wherever it is differentiable (`abs`'s derivative).
+        return Some(Deriv::Zero);
+    }
     let outer = match (name.as_str(), m.args.len(), part) {
         ("sin", 0, None) => quote! { (#a).cos() },
         ("cos", 0, None) => quote! { (-(#a).sin()) },

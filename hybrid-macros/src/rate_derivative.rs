@@ -10,7 +10,8 @@
 //! and then the surface's rate, whose field components are locals with known derivatives.
 //!
 //! The mode's body runs in a block of its own, so that its `let`s cannot shadow the states
-//! and parameters the surface's rate names. A `let` whose pattern is not a plain name gives up
+//! and parameters the surface's rate names; each derivative is bound before the value it
+//! differentiates, whose right-hand side may name what the binding shadows. A `let` whose pattern is not a plain name gives up
 //! the whole mode (its names would be untracked); a `let` or field component the
 //! differentiator cannot form only makes the guards that need it fall back to the engine's
 //! difference.
@@ -71,10 +72,12 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
         };
         match item {
             BodyItem::Let(b) => {
-                stmts.push(binding(b));
+                // The derivative first: its tokens name what the right-hand side names, before
+                // the binding shadows it (`let v = v * v;`).
                 let (name, real) = bound_name(&b.pat)?;
                 let d = derivative(&b.expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
                 let d = bind_derivative(format_ident!("__hybrid_dl{}", k), d, &mut stmts);
+                stmts.push(binding(b));
                 locals.push((name.clone(), d));
             }
             BodyItem::Derivative { expr, .. } => {

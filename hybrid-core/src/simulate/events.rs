@@ -348,12 +348,13 @@ where
         Ok(false)
     }
 
-    /// The event tolerance in units `θ` of a step of size `h`, taken at the step's start
-    /// (the smallest over the step): a crossing located to it is within the tolerance at the
-    /// event that the tests on the surface there allow ([`super::transitions::on_surface`]). Taken at the
-    /// end, a long step located a crossing near its start past what those tests accept.
+    /// The event tolerance in units `θ` of a step of size `h`, the smaller of those at its
+    /// ends (the smallest over the step, `max(1, |t|)` being convex): a crossing located to it
+    /// is within the tolerance at the event that the tests on the surface there allow
+    /// ([`super::transitions::on_surface`]). Taken at the end, a long step located a crossing
+    /// near its start past what those tests accept.
     fn theta_tol(&self, h: f64) -> f64 {
-        self.time_tol(self.t) / h
+        self.time_tol(self.t).min(self.time_tol(self.t + h)) / h
     }
 
     /// Whether a crossing of `w` at `θ` comes before `best`: earlier by more than the event

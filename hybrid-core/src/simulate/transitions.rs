@@ -656,8 +656,9 @@ where
     /// state's size (a floor at height `H`), and an impact located at a rebound speed `r⁺` is
     /// `ε ‖x‖/r⁺` off in time, which lower bounces would make dominate the estimate below.
     ///
-    /// The accumulation time: where two rebounds give a ratio `q = r⁺ₖ/r⁺ₖ₋₁ ∈ (0, 1)` and the
-    /// flight presses back, from the velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
+    /// A rebound of zero (or rounded into the guard) at that level is a landing, left to
+    /// [`Self::settle`]. The accumulation time: where two rebounds give a ratio
+    /// `q = r⁺ₖ/r⁺ₖ₋₁ ∈ (0, 1)` and the flight presses back, from the velocities, `t + 2|r⁺|/(|κ| (1 − q))` (the sum of the
     /// flights `2 r⁺ qʲ/|κ|`, exact for a constant `κ`); otherwise from the intervals, the
     /// geometric series `t + Δₖ q/(1 − q)`, `q = Δₖ/Δₖ₋₁`.
     ///
@@ -687,15 +688,19 @@ where
             return Ok(());
         }
         let kappa = rate_change(self.model, mode, i, t, &x, &f, &mut self.stats)?;
-        // Two rebounds give the ratio. A rebound of zero is a landing, which `settle` turns
-        // into contact; so is one that rounding turned into the guard (`q < 0`), and a series
-        // whose rebounds alternate in sign (a guard watched both ways) has no flights.
-        let q = rebound / last.rebound;
-        let presses_back = kappa * d.sign() > 0.0;
-        let flights = (presses_back && q < 1.0 && q > 0.0)
-            .then(|| 2.0 * (rebound / kappa).abs() / (1.0 - q.max(0.0)));
         let at_rounding =
             rebound * rebound / (2.0 * kappa.abs()) <= 1e7 * f64::EPSILON * (1.0 + x.amax());
+        if rebound * d.sign() >= 0.0 && at_rounding {
+            // A rebound of zero, or one that rounding turned into the guard, is a landing:
+            // `settle` turns it into contact where the field presses on.
+            return Ok(());
+        }
+        // Two rebounds give the ratio; rebounds that alternate in sign (a guard watched both
+        // ways) give no flights.
+        let q = rebound / last.rebound;
+        let presses_back = kappa * d.sign() > 0.0;
+        let flights =
+            (presses_back && q > 0.0 && q < 1.0).then(|| 2.0 * (rebound / kappa).abs() / (1.0 - q));
         let small = shrinking >= 3 && dt < self.opt.zeno_interval * t.abs().max(1.0);
         if !(small || (flights.is_some() && at_rounding)) {
             return Ok(());
