@@ -36,8 +36,9 @@
 
 use crate::error::{At, Error, SurfaceRef};
 use crate::model::{Model, State};
+use crate::motion::Motion;
 use crate::sliding::{at, Exits};
-use crate::trajectory::{Motion, Stats};
+use crate::trajectory::Stats;
 
 /// The most region surfaces the engine slides on at once.
 pub const MAX_SURFACES: usize = 3;

@@ -42,6 +42,7 @@
 mod error;
 mod intersection;
 mod model;
+mod motion;
 mod options;
 mod root;
 mod simulate;
@@ -53,10 +54,9 @@ pub use error::{At, ChainLink, Error, Failure, SurfaceRef};
 pub use model::{
     rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
 };
+pub use motion::{Motion, NamedMotion};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
 pub use root::{narrow, Bracket};
 pub use simulate::simulate;
-pub use trajectory::{
-    Event, EventKind, Motion, NamedMotion, Sample, Stats, Termination, Trajectory,
-};
+pub use trajectory::{Event, EventKind, Sample, Stats, Termination, Trajectory};

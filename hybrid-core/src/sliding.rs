@@ -41,7 +41,8 @@ use crate::model::{
 /// Values of the exit functions of a sliding motion (two per surface slid along; `+∞` where
 /// unused).
 pub(crate) type Exits = [f64; 2 * MAX_SURFACES];
-use crate::trajectory::{Motion, Stats};
+use crate::motion::Motion;
+use crate::trajectory::Stats;
 
 /// `At` for an error report, the motion's surfaces named by the model.
 pub(crate) fn at<Md, const N: usize, const S: usize>(

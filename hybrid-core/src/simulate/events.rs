@@ -8,6 +8,7 @@ use crate::intersection::{
     MAX_SURFACES,
 };
 use crate::model::{Direction, Model, State, Watch};
+use crate::motion::{corner_with, corner_without, Motion};
 use crate::root::narrow;
 use crate::sliding::{
     contact_velocity, direction_of, exact_rate_derivative, exit_values, filippov_eval, gradient,
@@ -15,7 +16,7 @@ use crate::sliding::{
     Exits, FilippovEnd, StageEnd, TWO_FOLD,
 };
 use crate::stepper::{scaled_norm, Stepper};
-use crate::trajectory::{EventKind, Motion};
+use crate::trajectory::EventKind;
 
 /// How near its bound (0 or 1) a weight `λⱼ` of sliding on an intersection must be at the
 /// located end of the sliding for the end to count as reaching that face of the square rather
@@ -919,8 +920,7 @@ where
                     }
                 }
                 // The corners on that side of surface j, with bit j taken out of the index.
-                let keep = |c: usize| (c & ((1 << j) - 1)) | ((c >> (j + 1)) << j);
-                let spread = |c: usize| (c & ((1 << j) - 1)) | (side << j) | ((c >> j) << (j + 1));
+                let spread = |c: usize| corner_with(c, j, side == 1);
                 let rest: Vec<usize> = (0..count)
                     .filter(|&i| i != j)
                     .map(|i| surfaces[i])
@@ -962,7 +962,7 @@ where
                         surfaces: kept,
                         count: c,
                         modes: next,
-                        entered: keep(usize::from(entered)) as u8,
+                        entered: corner_without(usize::from(entered), j) as u8,
                         branch,
                     }
                 };

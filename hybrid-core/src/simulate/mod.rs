@@ -20,13 +20,15 @@ use self::events::Next;
 use crate::error::{Error, Failure, SurfaceRef};
 use crate::intersection::{fold_step, FOLD_EXIT};
 use crate::model::{Direction, Model, State, Watch};
+use crate::motion::Motion;
 use crate::options::{Method, Options, SlidingMethod};
 use crate::sliding::{
     at, exits_at, filippov_stage, intersection_eval, mode_field, motion_eval, motion_velocity,
     non_finite_surface, onto_guard, rate, rate_change, rate_estimate, Exits, FilippovEnd, StageEnd,
 };
-use crate::stepper::{scaled_norm, DormandPrince, Euler, Rhs, Rk4, Stepper};
-use crate::trajectory::{Event, Motion, Sample, Stats, Termination, Trajectory};
+use crate::stepper::control::{self, Controller};
+use crate::stepper::{DormandPrince, Euler, Rhs, Rk4, Stepper};
+use crate::trajectory::{Event, Sample, Stats, Termination, Trajectory};
 
 /// Simulates `model` from mode `mode` and state `x0` at `t0` until `t_end`.
 ///
@@ -190,51 +192,6 @@ where
         Ok(h)
     } else {
         Err(non_finite_surface(model, i, motion, t, x))
-    }
-}
-
-/// PI step-size controller (Hairer & Wanner, `dopri5`): `h_new = h · fac`,
-/// `fac = 0.9 err^{−α} err_prev^{β}`, `α = 1/q − 0.75 β`, `β = 0.04`, `q` the order used for
-/// control, `fac` limited to `[0.2, 10]` and to `≤ 1` right after a rejection.
-struct Controller {
-    alpha: f64,
-    beta: f64,
-    err_prev: f64,
-    rejected: bool,
-}
-
-impl Controller {
-    fn new(order: u32) -> Self {
-        let beta = 0.04;
-        Controller {
-            alpha: 1.0 / f64::from(order) - 0.75 * beta,
-            beta,
-            err_prev: 1e-4,
-            rejected: false,
-        }
-    }
-
-    /// Factor for the next step after an accepted step with error `err ≤ 1`.
-    fn accept(&mut self, err: f64) -> f64 {
-        let err = err.max(1e-10);
-        let mut fac = 0.9 * err.powf(-self.alpha) * self.err_prev.powf(self.beta);
-        fac = fac.clamp(0.2, 10.0);
-        if self.rejected {
-            fac = fac.min(1.0);
-        }
-        self.err_prev = err.max(1e-4);
-        self.rejected = false;
-        fac
-    }
-
-    /// Factor for the retry after a rejected step with error `err > 1`.
-    fn reject(&mut self, err: f64) -> f64 {
-        self.rejected = true;
-        if err.is_finite() {
-            (0.9 * err.powf(-self.alpha)).clamp(0.2, 1.0)
-        } else {
-            0.2
-        }
     }
 }
 
@@ -729,33 +686,18 @@ where
         }
     }
 
-    /// Hairer's starting step: `h₀ = 0.01 ‖x‖/‖f‖`, refined by an explicit Euler probe so that
-    /// `h^{p+1} max(‖f‖, ‖f'‖) ≈ 0.01`, in the norm of the error control (over the motion's
-    /// degrees of freedom).
+    /// Hairer's starting step for the current motion ([`control::initial_step`]).
     fn initial_step(&mut self) -> Result<f64, Error> {
-        let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-        let zero = State::<N>::zeros();
-        let dof = self.motion.degrees_of_freedom(N);
-        let d0 = scaled_norm(&self.x, &self.x, &zero, atol, rtol, dof);
-        let d1 = scaled_norm(&self.f, &self.x, &zero, atol, rtol, dof);
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        h0 = h0
-            .min(self.opt.h_max)
-            .min((self.t_end - self.t).max(1e-300));
-        let x1 = self.x + self.f * h0;
-        let f1 = motion_velocity(self.model, self.motion, self.t + h0, &x1, &mut self.stats)?;
-        let d2 = scaled_norm(&(f1 - self.f), &self.x, &zero, atol, rtol, dof) / h0;
-        let order = f64::from(self.stepper.order());
-        let h1 = if d1.max(d2) <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(1.0 / order)
-        };
-        Ok((100.0 * h0).min(h1).min(self.opt.h_max))
+        let (model, motion) = (self.model, self.motion);
+        let stats = &mut self.stats;
+        control::initial_step(
+            (self.t, &self.x, &self.f),
+            self.t_end,
+            self.opt,
+            self.stepper.order(),
+            motion.degrees_of_freedom(N),
+            |t, x| motion_velocity(model, motion, t, x, stats),
+        )
     }
 
     /// Recomputes the velocity, switching functions, rates and exit values at `(t, x)`.

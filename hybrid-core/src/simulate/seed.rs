@@ -3,9 +3,9 @@
 use super::Engine;
 use crate::error::Error;
 use crate::model::Model;
+use crate::motion::Motion;
 use crate::sliding::{direction_of, exit_values, mode_field, reset};
 use crate::stepper::Stepper;
-use crate::trajectory::Motion;
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where

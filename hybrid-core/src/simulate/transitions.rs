@@ -6,13 +6,14 @@ use super::{Bounces, Engine};
 use crate::error::{ChainLink, Error, SurfaceRef};
 use crate::intersection::{corner_point, corner_side, Leave, CORNERS, MAX_SURFACES};
 use crate::model::{Direction, Model, State, Transition, Watch};
+use crate::motion::{corner_with, Motion};
 use crate::options::SlidingMethod;
 use crate::sliding::{
     at, contact_velocity, curvature, exit_values, flow, mode_field, motion_velocity, onto_guard,
     probe_step, rate, rate_change,
 };
 use crate::stepper::{scaled_norm, Stepper};
-use crate::trajectory::{Event, EventKind, Motion, Termination};
+use crate::trajectory::{Event, EventKind, Termination};
 
 /// How many of the last events [`Error::EventLimit`] looks at when the total limit is reached.
 const CHAIN_WINDOW: usize = 32;
@@ -212,9 +213,7 @@ where
         joined[..pos].copy_from_slice(&surfaces[..pos]);
         joined[pos] = j;
         joined[pos + 1..=k].copy_from_slice(&surfaces[pos..k]);
-        let spread = |c: usize, positive: bool| {
-            (c & ((1 << pos) - 1)) | (usize::from(positive) << pos) | ((c >> pos) << (pos + 1))
-        };
+        let spread = |c: usize, positive: bool| corner_with(c, pos, positive);
         // The state was on the side of `j` opposite to `d` before the crossing.
         let near_positive = d == Direction::Falling;
         let mut modes = [near[0]; CORNERS];

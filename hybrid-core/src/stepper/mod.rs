@@ -1,9 +1,10 @@
 //! One-step integrators behind one trait, with dense output for event location.
 //!
 //! A [`Stepper`] advances `x' = f(t, x)` by one attempted step and keeps what it needs to
-//! interpolate inside that step. Step-size control (for adaptive methods) lives in the driver,
-//! which reads the scaled error estimate of the attempt.
+//! interpolate inside that step. Step-size control (for adaptive methods, in `control`) is
+//! applied by the driver, which reads the scaled error estimate of the attempt.
 
+pub(crate) mod control;
 mod dopri5;
 mod euler;
 mod rk4;

@@ -1,0 +1,223 @@
+//! The motion that moves the state: a mode's own field, Filippov sliding on a surface or an
+//! intersection of surfaces, or a contact on a guard, with its display.
+
+use core::fmt::{self, Debug, Display};
+
+/// What moves the state: one mode's field, or a sliding motion along a surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion<M> {
+    /// The field of a mode.
+    Mode(M),
+    /// Filippov sliding on `surface` between the region modes `alpha` (on the side of the
+    /// surface given by `alpha_side`, `±1`) and `beta`, with the equivalent field
+    /// `v = r fα + (1 − r) fβ`, `r = fβn / (fβn − fαn)`.
+    Filippov {
+        /// The surface slid along.
+        surface: usize,
+        /// Mode on the `alpha_side` of the surface.
+        alpha: M,
+        /// Mode on the other side.
+        beta: M,
+        /// Sign of `h` in `alpha`'s region.
+        alpha_side: i8,
+    },
+    /// Filippov sliding on the intersection of `count` region surfaces (2 or 3: codimension
+    /// 2 or 3), with the multilinear combination `v = Σ_c w_c(λ) f_c` of the `2^count` region
+    /// modes around it that is tangent to all of them (Dieci and Lopez; see the crate docs).
+    Intersection {
+        /// The surfaces, in increasing index (the first `count` are used).
+        surfaces: [usize; 3],
+        /// How many surfaces.
+        count: u8,
+        /// The region modes around the intersection: `modes[Σⱼ cⱼ 2ʲ]` lies on the positive
+        /// side of `surfaces[j]` where `cⱼ = 1` (the first `2^count` are used).
+        modes: [M; 8],
+        /// Index into `modes` of the mode the motion was entered from, whose watch filters
+        /// apply to the other surfaces.
+        entered: u8,
+        /// Which solution for the weights the motion follows: on two surfaces the root of the
+        /// quadratic in `λ₀`, 0 for `(−b − √Δ)/2a`, 1 for `(−b + √Δ)/2a`, chosen where the
+        /// motion begins and kept up to where it leaves the square (0 on three surfaces; see
+        /// the crate docs).
+        branch: u8,
+    },
+    /// Contact after impacts: the field of `mode` presses into the guard `surface` and the
+    /// impacts accumulate, so the state stays on the guard and moves with `v = f_mode + μ d`,
+    /// `d` the impact direction and `μ` the multiplier that keeps the contact (a follower
+    /// riding its cam, a ball at rest on a floor; for every restitution).
+    Constrained {
+        /// The guard slid along.
+        surface: usize,
+        /// The mode whose field presses into the guard.
+        mode: M,
+        /// The guard's watched direction, as `±1`.
+        direction: i8,
+        /// Order of the contact: 1 when the field crosses the guard at a nonzero rate
+        /// (`dh/dt ≠ 0`), 2 when it is tangent and its curvature presses in
+        /// (`dh/dt = 0`, `d²h/dt² ≠ 0`: a position-level contact after an inelastic impact).
+        order: u8,
+    },
+}
+
+impl<M: Copy> Motion<M> {
+    /// The mode whose field the motion continues with when sliding ends in that mode's favour,
+    /// or the mode itself: for Filippov sliding the mode `alpha`.
+    pub fn base_mode(&self) -> M {
+        match *self {
+            Motion::Mode(m) => m,
+            Motion::Filippov { alpha, .. } => alpha,
+            Motion::Intersection { modes, entered, .. } => modes[usize::from(entered)],
+            Motion::Constrained { mode, .. } => mode,
+        }
+    }
+
+    /// The surface a sliding motion slides along (`None` for a mode's field); on an
+    /// intersection, the lower-indexed of its two surfaces.
+    pub fn sliding_surface(&self) -> Option<usize> {
+        match *self {
+            Motion::Mode(_) => None,
+            Motion::Intersection { surfaces, .. } => Some(surfaces[0]),
+            Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => Some(surface),
+        }
+    }
+
+    /// Whether the motion slides along surface `i`.
+    pub fn slides_on(&self, i: usize) -> bool {
+        match *self {
+            Motion::Intersection {
+                surfaces, count, ..
+            } => surfaces[..usize::from(count)].contains(&i),
+            _ => self.sliding_surface() == Some(i),
+        }
+    }
+
+    /// Whether the motion is a sliding motion.
+    pub fn is_sliding(&self) -> bool {
+        !matches!(self, Motion::Mode(_))
+    }
+
+    /// The number of surfaces the motion keeps the state on: 0 in a mode, 1 sliding on one
+    /// surface (Filippov or constrained), `count` on an intersection.
+    pub fn codimension(&self) -> usize {
+        match *self {
+            Motion::Mode(_) => 0,
+            Motion::Filippov { .. } | Motion::Constrained { .. } => 1,
+            Motion::Intersection { count, .. } => usize::from(count),
+        }
+    }
+
+    /// The degrees of freedom of the motion in an `n`-dimensional state space,
+    /// `max(n − codimension, 1)`: the dimension of the surface (or intersection) it moves on.
+    /// Error control takes the RMS of the local error over these (see [`crate::Options`]).
+    pub fn degrees_of_freedom(&self, n: usize) -> usize {
+        n.saturating_sub(self.codimension()).max(1)
+    }
+}
+
+impl<M: Debug> Display for Motion<M> {
+    /// `A` in a mode, `sliding(A|B on 0)`, `sliding(A|B|C|D on 0&1)`, `constrained(A on 0)`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        Display::fmt(&self.named(|_| None), f)
+    }
+}
+
+impl<M> Motion<M> {
+    /// The motion for display with its surfaces named by `name` (by index where it gives
+    /// `None`): `sliding(A|B on floor)`.
+    pub fn named<F: Fn(usize) -> Option<&'static str>>(&self, name: F) -> NamedMotion<'_, M, F> {
+        NamedMotion { motion: self, name }
+    }
+}
+
+/// A [`Motion`] displayed with its surfaces named ([`Motion::named`]).
+pub struct NamedMotion<'a, M, F> {
+    motion: &'a Motion<M>,
+    name: F,
+}
+
+impl<M: Debug, F: Fn(usize) -> Option<&'static str>> Debug for NamedMotion<'_, M, F> {
+    /// As `Display`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        Display::fmt(self, f)
+    }
+}
+
+impl<M: Debug, F: Fn(usize) -> Option<&'static str>> Display for NamedMotion<'_, M, F> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let surface = |f: &mut fmt::Formatter<'_>, i: usize| match (self.name)(i) {
+            Some(name) => f.write_str(name),
+            None => write!(f, "{i}"),
+        };
+        match self.motion {
+            Motion::Mode(m) => write!(f, "{m:?}"),
+            Motion::Filippov {
+                surface: i,
+                alpha,
+                beta,
+                ..
+            } => {
+                write!(f, "sliding({alpha:?}|{beta:?} on ")?;
+                surface(f, *i)?;
+                f.write_str(")")
+            }
+            Motion::Intersection {
+                surfaces,
+                count,
+                modes,
+                ..
+            } => {
+                let k = usize::from(*count);
+                f.write_str("sliding(")?;
+                for (c, m) in modes[..1 << k].iter().enumerate() {
+                    write!(f, "{}{m:?}", if c == 0 { "" } else { "|" })?;
+                }
+                f.write_str(" on ")?;
+                for (j, &s) in surfaces[..k].iter().enumerate() {
+                    if j > 0 {
+                        f.write_str("&")?;
+                    }
+                    surface(f, s)?;
+                }
+                f.write_str(")")
+            }
+            Motion::Constrained {
+                surface: i, mode, ..
+            } => {
+                write!(f, "constrained({mode:?} on ")?;
+                surface(f, *i)?;
+                f.write_str(")")
+            }
+        }
+    }
+}
+
+/// The corner index `c` (bit `i` the side of the intersection's `i`-th surface, 1 positive)
+/// with bit `side` inserted at position `j`: the corner of the intersection with one more
+/// surface, at that position, on that side.
+pub(crate) fn corner_with(c: usize, j: usize, side: bool) -> usize {
+    (c & ((1 << j) - 1)) | (usize::from(side) << j) | ((c >> j) << (j + 1))
+}
+
+/// The corner index `c` with bit `j` taken out: the corner of the intersection without its
+/// `j`-th surface.
+pub(crate) fn corner_without(c: usize, j: usize) -> usize {
+    (c & ((1 << j) - 1)) | ((c >> (j + 1)) << j)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_corner_with_one_more_surface_keeps_the_other_bits_in_order() {
+        assert_eq!(super::corner_with(0b11, 1, false), 0b101);
+        assert_eq!(super::corner_with(0b11, 0, false), 0b110);
+        assert_eq!(super::corner_with(0b00, 2, true), 0b100);
+        assert_eq!(super::corner_with(0b1, 0, true), 0b11);
+        for c in 0..8 {
+            for j in 0..3 {
+                for side in [false, true] {
+                    assert_eq!(super::corner_without(super::corner_with(c, j, side), j), c);
+                }
+            }
+        }
+    }
+}
