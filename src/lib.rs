@@ -90,7 +90,10 @@ pub use hybrid_core::*;
 /// cancel before anything is evaluated (when both modes bind the same `let`s), so a sliding
 /// stage costs one field and the difference (see [`Model::filippov_velocity`]); a component
 /// whose numerator `fα_k fβn − fβ_k fαn` expands to a single product is that product over
-/// `fβn − fαn` (constant fields give the reduced field, e.g. `2/(2 − x₁)`).
+/// `fβn − fαn` (constant fields give the reduced field, e.g. `2/(2 − x₁)`), and
+/// `1/(fβn − fαn)` is computed beside `fβn` instead of after it (for the seed's evaporator the
+/// difference is `(−p/(I C), L)` and its reciprocal one division, `I C/p`). Along a flat
+/// surface (`h = ±x_k + g(t)`) the sliding velocity keeps `h` exactly: `x_k' = ∓g'(t)`.
 pub use hybrid_macros::model;
 
 /// The README's examples, compiled and run as doc tests.

@@ -88,6 +88,7 @@ impl Display for At {
 
 /// Everything that can go wrong in a simulation.
 #[derive(Clone, Debug, Error, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// The initial state has a NaN or infinite component.
     #[error("initial state is not finite: {0}")]

@@ -5,6 +5,7 @@ use core::fmt::{self, Debug, Display};
 
 /// What moves the state: one mode's field, or a sliding motion along a surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Motion<M> {
     /// The field of a mode.
     Mode(M),

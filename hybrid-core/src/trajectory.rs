@@ -19,6 +19,7 @@ pub struct Sample<M, const N: usize> {
 
 /// Kind of an event in the log.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum EventKind {
     /// A region surface crossed transversally: the mode changed, the state is continuous.
     Crossing,
@@ -87,6 +88,7 @@ pub struct Stats {
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Termination<M, const N: usize> {
     /// The final time was reached.
     Completed,

@@ -60,6 +60,10 @@ pub struct CheckedZeno<'a> {
 /// Names the generated code uses for its own bindings.
 const RESERVED: &[&str] = &["t"];
 
+/// The associated constants the expansion generates beside the index constants of states and
+/// surfaces, whose upper-case names no state or surface may take.
+pub const GENERATED_CONSTANTS: &[&str] = &["STATE_NAMES", "SURFACE_NAMES", "MODES"];
+
 struct Ctx {
     errors: Vec<Error>,
 }
@@ -149,7 +153,7 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
         .chain(def.surfaces.iter().map(|s| &s.name))
     {
         let constant = name.to_string().to_uppercase();
-        if ["STATE_NAMES", "SURFACE_NAMES", "MODES"].contains(&constant.as_str()) {
+        if GENERATED_CONSTANTS.contains(&constant.as_str()) {
             cx.error(
                 name.span(),
                 format!("`{name}` would shadow the generated constant `{constant}`: rename it"),

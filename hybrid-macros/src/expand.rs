@@ -6,7 +6,7 @@
 //! so a type error points at the user's expression.
 
 use crate::ast::*;
-use crate::check::{Checked, CheckedJump, CheckedMode, Dir};
+use crate::check::{Checked, CheckedJump, CheckedMode, Dir, GENERATED_CONSTANTS};
 use crate::rate::{along_f, derivative, Deriv, Names};
 use crate::rate_derivative::rate_derivative_fn;
 use crate::simplify;
@@ -789,7 +789,7 @@ fn declarations(def: &ModelDef) -> TokenStream {
             .chain(surfaces)
             .filter(|(name, ..)| {
                 let c = upper(name).to_string();
-                !["STATE_NAMES", "SURFACE_NAMES", "MODES"].contains(&c.as_str()) && seen.insert(c)
+                !GENERATED_CONSTANTS.contains(&c.as_str()) && seen.insert(c)
             })
             .collect()
     };

@@ -34,8 +34,7 @@ pub trait Rhs<const N: usize> {
     /// the RMS of its error estimate: `N` (the default) for a field on the whole state space,
     /// fewer for a motion kept on a surface, whose component along the normal is fixed by the
     /// surface rather than free to err. Best a constant of the type: the stepper divides by it
-    /// on the way from one step to the next, and a constant folds (a field read there measured
-    /// 2–3 % slower on the sliding benchmarks).
+    /// on the way from one step to the next, and a constant folds.
     fn degrees_of_freedom(&self) -> usize {
         N
     }
