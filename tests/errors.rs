@@ -519,7 +519,15 @@ fn csv_output_errors_are_typed() {
     .unwrap();
     let err = traj.write_steps_csv(Broken).unwrap_err();
     assert!(
-        matches!(err, Error::Csv(ref m) if m.contains("disk full")),
+        matches!(err, Error::Csv(ref m) if m.to_string().contains("disk full")),
+        "{err:?}"
+    );
+    // The writer's own error is kept as the source, not only its message.
+    let source = std::error::Error::source(&err).and_then(std::error::Error::source);
+    let io = source.and_then(|e| e.downcast_ref::<std::io::Error>());
+    assert_eq!(
+        io.map(std::io::Error::kind),
+        Some(std::io::ErrorKind::Other),
         "{err:?}"
     );
     assert!(traj.write_events_csv(Broken).is_err());

@@ -5,6 +5,7 @@
 use crate::model::Model;
 use crate::trajectory::{EventKind, Trajectory};
 use core::fmt::{self, Debug, Display};
+use std::sync::Arc;
 use thiserror::Error;
 
 /// A switching surface as errors name it: its index and, when the model names its surfaces
@@ -243,9 +244,47 @@ pub enum Error {
         /// Where (the state after the reset).
         at: At,
     },
-    /// Writing CSV output failed.
+    /// Writing CSV output failed; the writer's error is the source.
     #[error("CSV output failed: {0}")]
-    Csv(String),
+    Csv(#[source] CsvError),
+}
+
+/// The error a CSV writer returned ([`Error::Csv`]), kept whole: its message is this error's,
+/// and it is the [`source`](std::error::Error::source) (an I/O error of the writer, or the
+/// `csv` crate's). Shared, so that [`enum@Error`] stays `Clone`; equal when it is the same
+/// error or has the same message.
+#[derive(Clone, Debug)]
+pub struct CsvError(Arc<dyn std::error::Error + Send + Sync + 'static>);
+
+impl CsvError {
+    /// The writer's error.
+    pub fn inner(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
+        &*self.0
+    }
+}
+
+impl Display for CsvError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        Display::fmt(&self.0, f)
+    }
+}
+
+impl std::error::Error for CsvError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&*self.0)
+    }
+}
+
+impl PartialEq for CsvError {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl From<std::io::Error> for Error {
+    fn from(e: std::io::Error) -> Self {
+        Error::Csv(CsvError(Arc::new(e)))
+    }
 }
 
 /// A run that ended in an error: the error, and the trajectory up to it (steps, outputs,
@@ -290,6 +329,6 @@ impl<M, const N: usize> From<Failure<M, N>> for Error {
 
 impl From<csv::Error> for Error {
     fn from(e: csv::Error) -> Self {
-        Error::Csv(e.to_string())
+        Error::Csv(CsvError(Arc::new(e)))
     }
 }

@@ -50,7 +50,7 @@ mod sliding;
 pub mod stepper;
 mod trajectory;
 
-pub use error::{At, ChainLink, Error, Failure, SurfaceRef};
+pub use error::{At, ChainLink, CsvError, Error, Failure, SurfaceRef};
 pub use model::{
     rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
 };

@@ -139,7 +139,7 @@ fn write_samples<M: Debug, const N: usize, W: Write>(
         row.extend(s.x.iter().map(|v| format!("{v:e}")));
         w.write_record(&row)?;
     }
-    w.flush().map_err(|e| Error::Csv(e.to_string()))
+    Ok(w.flush()?)
 }
 
 impl<M: Copy + Debug, const N: usize> Trajectory<M, N> {
@@ -173,7 +173,7 @@ impl<M: Copy + Debug, const N: usize> Trajectory<M, N> {
             row.extend(e.x.iter().map(|v| format!("{v:e}")));
             w.write_record(&row)?;
         }
-        w.flush().map_err(|e| Error::Csv(e.to_string()))
+        Ok(w.flush()?)
     }
 
     /// Events of one kind.
