@@ -7,7 +7,11 @@
 //! `v = c'(t)`, whatever the restitution of the impact law `v⁺ = c' − e (v⁻ − c')`, and it ends
 //! where the free acceleration `−g` stops pressing into the guard, `c''(t) = −g`.
 
+#[path = "../examples/models/mod.rs"]
+mod models;
+
 use hybrid::{simulate, EventKind, Motion, Options, State, Termination};
+use models::rider::{Rider, RiderMode};
 use proptest::prelude::*;
 
 hybrid::model! {
@@ -22,26 +26,6 @@ hybrid::model! {
             d(y) = v;
             d(v) = -g;
             on floor falling => Flight { v = -e * v; }
-        }
-    }
-}
-
-hybrid::model! {
-    /// A mass over a platform `off + a sin ωt`, restitution `e` relative to the platform.
-    model Rider {
-        param g: f64 = 9.81;
-        param e: f64 = 0.0;
-        param a: f64 = 0.5;
-        param w: f64 = 6.0;
-        param off: f64 = 0.0;
-        state y, v;
-        surface gap = y - off - a * (w * t).sin();
-        mode Free {
-            d(y) = v;
-            d(v) = -g;
-            on gap falling => Free {
-                v = a * w * (w * t).cos() - e * (v - a * w * (w * t).cos());
-            }
         }
     }
 }

@@ -18,41 +18,10 @@ use crate::models::evaporator::{
 use crate::models::filippov2d::{
     Filippov2d, Filippov2dMode, Filippov2dOnSurface, Filippov2dOnSurfaceMode,
 };
+use crate::models::rider::{Rider, RiderMode, RiderOnPlatform, RiderOnPlatformMode};
 use hybrid::{simulate, Motion, Options};
 use std::hint::black_box;
 use std::time::Instant;
-
-hybrid::model! {
-    /// A mass over a platform `a sin ωt`, Newton's impact law with restitution `e`.
-    model Rider {
-        param g: f64 = 9.81;
-        param e: f64 = 0.5;
-        param a: f64 = 0.5;
-        param w: f64 = 6.0;
-        state y, v;
-        surface gap = y - a * (w * t).sin();
-        mode Free {
-            d(y) = v;
-            d(v) = -g;
-            on gap falling => Free {
-                v = a * w * (w * t).cos() - e * (v - a * w * (w * t).cos());
-            }
-        }
-    }
-}
-
-hybrid::model! {
-    /// The rider's contact motion as a smooth mode: `y' = v`, `v' = c''(t) = −a ω² sin ωt`.
-    model RiderOnPlatform {
-        param a: f64 = 0.5;
-        param w: f64 = 6.0;
-        state y, v;
-        mode Riding {
-            d(y) = v;
-            d(v) = -a * w * w * (w * t).sin();
-        }
-    }
-}
 
 /// The fastest of `rounds` batches of `n` calls of each of `runs`, interleaved, in µs per call.
 fn fastest<const K: usize>(rounds: usize, runs: [(usize, &dyn Fn()); K]) -> [f64; K] {

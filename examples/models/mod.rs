@@ -8,6 +8,7 @@ pub mod evaporator;
 pub mod filippov2d;
 pub mod relay;
 pub mod relay_array;
+pub mod rider;
 pub mod roots;
 pub mod smc;
 pub mod stick_slip;
