@@ -39,17 +39,19 @@
 //! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
 //! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.
 
+mod engine;
 mod error;
-mod intersection;
+mod eval;
+mod geometry;
 mod model;
 mod motion;
 mod options;
 mod root;
-mod simulate;
 mod sliding;
 pub mod stepper;
 mod trajectory;
 
+pub use engine::simulate;
 pub use error::{At, ChainLink, CsvError, Error, Failure, SurfaceRef};
 pub use model::{
     rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
@@ -58,5 +60,4 @@ pub use motion::{Motion, NamedMotion};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
 pub use root::{narrow, Bracket};
-pub use simulate::simulate;
 pub use trajectory::{Event, EventKind, Sample, Stats, Termination, Trajectory};

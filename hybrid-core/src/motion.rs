@@ -1,6 +1,7 @@
 //! The motion that moves the state: a mode's own field, Filippov sliding on a surface or an
 //! intersection of surfaces, or a contact on a guard, with its display.
 
+use crate::model::Direction;
 use core::fmt::{self, Debug, Display};
 
 /// What moves the state: one mode's field, or a sliding motion along a surface.
@@ -203,6 +204,34 @@ pub(crate) fn corner_with(c: usize, j: usize, side: bool) -> usize {
 /// `j`-th surface.
 pub(crate) fn corner_without(c: usize, j: usize) -> usize {
     (c & ((1 << j) - 1)) | ((c >> (j + 1)) << j)
+}
+
+/// The most region surfaces the engine slides on at once.
+pub const MAX_SURFACES: usize = 3;
+
+/// Corners around an intersection of [`MAX_SURFACES`] surfaces.
+pub(crate) const CORNERS: usize = 1 << MAX_SURFACES;
+
+/// The side (`±1`) of surface `j` on which corner `c` lies: `+1` where bit `j` of `c` is set.
+pub(crate) fn corner_side(c: usize, j: usize) -> i8 {
+    if c >> j & 1 == 1 {
+        1
+    } else {
+        -1
+    }
+}
+
+/// Values of the exit functions of a sliding motion (two per surface slid along; `+∞` where
+/// unused).
+pub(crate) type Exits = [f64; 2 * MAX_SURFACES];
+
+/// `+1 → Rising`, otherwise `Falling`.
+pub(crate) fn direction_of(sign: i8) -> Direction {
+    if sign > 0 {
+        Direction::Rising
+    } else {
+        Direction::Falling
+    }
 }
 
 #[cfg(test)]

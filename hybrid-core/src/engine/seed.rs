@@ -3,8 +3,8 @@
 use super::Engine;
 use crate::error::Error;
 use crate::model::Model;
-use crate::motion::Motion;
-use crate::sliding::{direction_of, exit_values, mode_field, reset};
+use crate::motion::{direction_of, Motion};
+use crate::sliding::exit_values;
 use crate::stepper::Stepper;
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
@@ -31,8 +31,8 @@ where
                 alpha_side,
             } => {
                 let s = f64::from(alpha_side);
-                let fa = mode_field(self.model, alpha, self.t, &x0, &mut self.stats)?;
-                let fb = mode_field(self.model, beta, self.t, &x0, &mut self.stats)?;
+                let fa = self.probe.field(alpha, self.t, &x0)?;
+                let fb = self.probe.field(beta, self.t, &x0)?;
                 let (pa, pb) = (x0 + fa * dt, x0 + fb * dt);
                 let ha = self.surface(surface, t1, &pa)?;
                 let hb = self.surface(surface, t1, &pb)?;
@@ -71,19 +71,13 @@ where
                 // Flow-then-reset (the seed's step "inferring jumps"), while the field still
                 // presses into the guard (the exit function of the engine, exact for contacts
                 // of any order where a one-step prediction is not).
-                let pressing =
-                    exit_values(self.model, self.motion, self.t, &x0, &mut self.stats)?[0];
+                let pressing = exit_values(&mut self.probe, self.motion, self.t, &x0)?[0];
                 if pressing > 0.0 {
-                    let f = mode_field(self.model, mode, self.t, &x0, &mut self.stats)?;
+                    let f = self.probe.field(mode, self.t, &x0)?;
                     let p = x0 + f * dt;
-                    Ok(reset(
-                        self.model,
-                        mode,
-                        surface,
-                        direction_of(direction),
-                        t1,
-                        &p,
-                    )?)
+                    Ok(self
+                        .probe
+                        .reset(mode, surface, direction_of(direction), t1, &p)?)
                 } else {
                     Err(0)
                 }
@@ -93,8 +87,8 @@ where
             Ok(x1) => {
                 let t0 = self.t;
                 self.emit_outputs(t1, |_, to| x0 + (x1 - x0) * ((to - t0) / dt));
-                self.stats.steps_accepted += 1;
-                self.stats.sliding_time += dt;
+                self.probe.stats.steps_accepted += 1;
+                self.probe.stats.sliding_time += dt;
                 self.t = t1;
                 self.x = x1;
                 self.record_step();

@@ -35,16 +35,11 @@
 //! ([`fold_step`]).
 
 use crate::error::{At, Error, SurfaceRef};
+use crate::eval::{at, Probe};
 use crate::model::{Model, State};
 use crate::motion::Motion;
-use crate::sliding::{at, Exits};
-use crate::trajectory::Stats;
-
-/// The most region surfaces the engine slides on at once.
-pub const MAX_SURFACES: usize = 3;
-
-/// Corners around an intersection of [`MAX_SURFACES`] surfaces.
-pub(crate) const CORNERS: usize = 1 << MAX_SURFACES;
+use crate::motion::{corner_side, Exits, CORNERS, MAX_SURFACES};
+use crate::stepper::Rhs;
 
 /// The exit function of a fold on two surfaces: after `λ₀, 1 − λ₀, λ₁, 1 − λ₁` comes the
 /// scaled discriminant `δ` (module docs).
@@ -375,15 +370,6 @@ pub(crate) fn onto_surfaces<const N: usize>(g: &[State<N>], h: &Weights) -> Opti
     dx.iter().all(|v| v.is_finite()).then_some(dx)
 }
 
-/// The side (`±1`) of surface `j` on which corner `c` lies: `+1` where bit `j` of `c` is set.
-pub(crate) fn corner_side(c: usize, j: usize) -> i8 {
-    if c >> j & 1 == 1 {
-        1
-    } else {
-        -1
-    }
-}
-
 /// How the motion leaves a corner of two surfaces where no sliding on their intersection holds
 /// it ([`Corner::leave`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -471,56 +457,113 @@ fn outside(l: &Weights, k: usize) -> f64 {
 /// (`modes[c]` at corner `c`), counted and checked for finiteness (an error names the
 /// corner's mode).
 pub(crate) fn corner_point<Md, const N: usize, const S: usize>(
-    model: &Md,
+    probe: &mut Probe<'_, Md, N, S>,
     surfaces: &[usize],
     modes: &[Md::Mode],
     t: f64,
     x: &State<N>,
-    stats: &mut Stats,
 ) -> Result<Corner<N>, Error>
 where
     Md: Model<N, S>,
 {
-    let here = |m: Md::Mode| -> At { at(model, t, &Motion::Mode(m), x) };
+    let here = |m: Md::Mode| -> At { at(probe.model, t, &Motion::Mode(m), x) };
     let k = surfaces.len();
     let mut f = [State::<N>::zeros(); CORNERS];
     let mut n = [[0.0; CORNERS]; MAX_SURFACES];
     for (c, &mode) in modes.iter().enumerate().take(1 << k) {
-        f[c] = model.field(mode, t, x);
+        f[c] = probe.model.field(mode, t, x);
         if !f[c].iter().all(|v| v.is_finite()) {
             return Err(Error::NonFiniteField(here(mode)));
         }
         for (j, &surface) in surfaces.iter().enumerate() {
-            n[j][c] = model.surface_rate(surface, t, x, &f[c]);
+            n[j][c] = probe.model.surface_rate(surface, t, x, &f[c]);
             if !n[j][c].is_finite() {
                 return Err(Error::NonFiniteSurface {
-                    surface: SurfaceRef::of(model, surface),
+                    surface: SurfaceRef::of(probe.model, surface),
                     at: here(mode),
                 });
             }
         }
     }
-    stats.field_evaluations += 1 << k;
-    stats.surface_evaluations += k << k;
+    probe.stats.field_evaluations += 1 << k;
+    probe.stats.surface_evaluations += k << k;
     Ok(Corner { k, f, n })
 }
 
 /// [`corner_point`] for the `count` surfaces and `2^count` modes of a
 /// [`Motion::Intersection`].
 pub(crate) fn intersection_point<Md, const N: usize, const S: usize>(
-    model: &Md,
+    probe: &mut Probe<'_, Md, N, S>,
     surfaces: &[usize; MAX_SURFACES],
     count: u8,
     modes: &[Md::Mode; CORNERS],
     t: f64,
     x: &State<N>,
-    stats: &mut Stats,
 ) -> Result<Corner<N>, Error>
 where
     Md: Model<N, S>,
 {
     let k = usize::from(count);
-    corner_point(model, &surfaces[..k], &modes[..1 << k], t, x, stats)
+    corner_point(probe, &surfaces[..k], &modes[..1 << k], t, x)
+}
+
+/// The stages of a step sliding on an intersection, each leaving its exit values.
+pub(crate) struct IntersectionStage<'a, 'm, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    pub probe: &'a mut Probe<'m, Md, N, S>,
+    pub surfaces: [usize; MAX_SURFACES],
+    pub count: u8,
+    pub modes: [Md::Mode; CORNERS],
+    pub branch: u8,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for IntersectionStage<'_, '_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    type Extra = Exits;
+
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
+        let (surfaces, modes) = (&self.surfaces, &self.modes);
+        intersection_eval(self.probe, surfaces, self.count, modes, self.branch, t, x)
+    }
+
+    /// `N − count`: the motion keeps the state on `count` surfaces.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(usize::from(self.count)).max(1)
+    }
+}
+
+/// The velocity of sliding on the intersection of `surfaces[..count]` at `(t, x)`, checked for
+/// finiteness, with its exit values (one solution for the weights, on `branch`, serves both).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    surfaces: &[usize; MAX_SURFACES],
+    count: u8,
+    modes: &[Md::Mode; CORNERS],
+    branch: u8,
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, Exits), Error>
+where
+    Md: Model<N, S>,
+{
+    let (v, e) = intersection_point(probe, surfaces, count, modes, t, x)?.solve(branch);
+    if v.iter().all(|c| c.is_finite()) {
+        Ok((v, e))
+    } else {
+        let motion = Motion::Intersection {
+            surfaces: *surfaces,
+            count,
+            modes: *modes,
+            entered: 0,
+            branch,
+        };
+        Err(Error::NonFiniteField(at(probe.model, t, &motion, x)))
+    }
 }
 
 #[cfg(test)]

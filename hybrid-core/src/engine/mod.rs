@@ -1,0 +1,408 @@
+//! The simulation driver: stepping, event detection and location, transitions, sliding.
+//!
+//! One loop serves every method. After each accepted step the driver evaluates every
+//! switching function at the end of the step and compares its sign with the side the state was
+//! on; a watched surface past which the end lies, or which the quartic model of the step
+//! (values and rates at the ends, the value at the midpoint) shows dipping past zero inside it
+//! (`Engine::interior`, in [`detect`]), is located on the dense output by the root finder (for an
+//! adaptive method after retrying the step shortened to end just past the event, where the
+//! interpolant is as accurate as the step); a step the quartic does not represent is rejected
+//! and halved. The earliest event is taken (ties go to the lowest surface index), the step is
+//! cut there, the transition is applied at the first point past the crossing, and the state is
+//! *settled*: every surface the state sits on is examined with the new field, which decides
+//! between crossing, sliding and a further event at the same instant.
+//!
+//! The [`Engine`] is the run's state; its methods live in one file per job: [`step`] (the run
+//! loop, a step's attempt and its acceptance), [`detect`] (the earliest event of a step),
+//! [`transition`] (what a crossing does), [`jump`] (guarded resets), [`slide`] (projection
+//! onto and exits from sliding), [`settle`] (the motion on the surfaces the state sits on),
+//! [`zeno`] (accumulating jumps) and [`seed`] (the seed paper's bisection).
+
+mod detect;
+mod jump;
+mod seed;
+mod settle;
+mod slide;
+mod step;
+mod transition;
+mod zeno;
+
+use self::zeno::Bounces;
+use crate::error::{Error, Failure, SurfaceRef};
+use crate::eval::{at, Probe};
+use crate::geometry::onto_guard;
+use crate::model::{Model, State, Watch};
+use crate::motion::{Exits, Motion, MAX_SURFACES};
+use crate::options::{Method, Options};
+use crate::sliding::{exits_at, motion_eval, motion_velocity};
+use crate::stepper::control;
+use crate::stepper::{DormandPrince, Euler, Rk4, Stepper};
+use crate::trajectory::{Event, Sample, Stats, Termination, Trajectory};
+
+/// Simulates `model` from mode `mode` and state `x0` at `t0` until `t_end`.
+///
+/// Returns the trajectory, or a [`Failure`]: a typed error naming time, mode and state, with
+/// the trajectory up to it. A Zeno accumulation the model does not continue past ends the run
+/// early with [`Termination::Zeno`].
+pub fn simulate<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    t0: f64,
+    x0: State<N>,
+    t_end: f64,
+    options: &Options,
+) -> Result<Trajectory<Md::Mode, N>, Failure<Md::Mode, N>>
+where
+    Md: Model<N, S>,
+{
+    if let Err(error) = check_problem(model, mode, t0, x0, t_end, options) {
+        let start = Sample {
+            t: t0,
+            x: x0,
+            motion: Motion::Mode(mode),
+        };
+        let trajectory = Trajectory {
+            steps: if options.save_steps {
+                vec![start]
+            } else {
+                Vec::new()
+            },
+            outputs: Vec::new(),
+            events: Vec::new(),
+            stats: Stats::default(),
+            last: start,
+            termination: Termination::Failed,
+        };
+        return Err(Failure {
+            error,
+            trajectory: Box::new(trajectory),
+        });
+    }
+    match options.method {
+        Method::DormandPrince => {
+            let stepper = DormandPrince::new(options.atol, options.rtol);
+            Engine::new(model, options, stepper, mode, t0, x0, t_end).run()
+        }
+        Method::Euler { .. } => {
+            Engine::new(model, options, Euler::new(), mode, t0, x0, t_end).run()
+        }
+        Method::Rk4 { .. } => Engine::new(model, options, Rk4::new(), mode, t0, x0, t_end).run(),
+    }
+}
+
+/// The checks before a run: the time span, the options, the parameters, the initial state.
+fn check_problem<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    t0: f64,
+    x0: State<N>,
+    t_end: f64,
+    options: &Options,
+) -> Result<(), Error>
+where
+    Md: Model<N, S>,
+{
+    if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+        return Err(Error::InvalidTimeSpan { t0, t_end });
+    }
+    options.validate(t0, t_end)?;
+    let mut bad = None;
+    model.visit_parameters(&mut |name, value| {
+        if !value.is_finite() && bad.is_none() {
+            bad = Some(Error::NonFiniteParameter { name, value });
+        }
+    });
+    if let Some(e) = bad {
+        return Err(e);
+    }
+    if !x0.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFiniteInitialState(at(
+            model,
+            t0,
+            &Motion::Mode(mode),
+            &x0,
+        )));
+    }
+    for i in 0..S {
+        if identically_zero(model, i, t0, &x0) {
+            return Err(Error::IdenticallyZeroSurface {
+                surface: SurfaceRef::of(model, i),
+                at: at(model, t0, &Motion::Mode(mode), &x0),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Whether switching function `i` is zero around the initial point: exactly zero at
+/// `(t0, x0)`, at the probes `x0 ± δₖ eₖ` in every state component
+/// (`δₖ = 10⁻³ (1 + |x0ₖ|)(1 + 0.618 k)`, steps of unequal size) and `t0 ± δt`
+/// (`δt = 10⁻³ (1 + |t0|)`) in time, and at the two joint probes `(t0 + δt, x0 ± Σₖ sₖ δₖ eₖ)`
+/// with the signs `sₖ` of the Thue–Morse sequence, which functions zero on every axis
+/// (`x t`, `x₁ (x₀ − x₂)`, `x₀ x₃ − x₁ x₂`) are not (`2N + 5` evaluations, only where
+/// `h_i(t0, x0) = 0` exactly). Such a function separates nothing there: no region is on either
+/// side of it and no crossing of it can be located.
+fn identically_zero<Md, const N: usize, const S: usize>(
+    model: &Md,
+    i: usize,
+    t0: f64,
+    x0: &State<N>,
+) -> bool
+where
+    Md: Model<N, S>,
+{
+    if model.surface(i, t0, x0) != 0.0 {
+        return false;
+    }
+    let dt = 1e-3 * (1.0 + t0.abs());
+    if model.surface(i, t0 + dt, x0) != 0.0 || model.surface(i, t0 - dt, x0) != 0.0 {
+        return false;
+    }
+    let delta = |k: usize| 1e-3 * (1.0 + x0[k].abs()) * (1.0 + 0.618 * k as f64);
+    let axes = (0..N).all(|k| {
+        [delta(k), -delta(k)].iter().all(|&d| {
+            let mut x = *x0;
+            x[k] += d;
+            model.surface(i, t0, &x) == 0.0
+        })
+    });
+    // Thue–Morse signs: +1 where k has an even number of set bits.
+    let sign = |k: usize| {
+        if k.count_ones().is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        }
+    };
+    axes && [1.0, -1.0].iter().all(|&direction: &f64| {
+        let mut x = *x0;
+        for k in 0..N {
+            x[k] += direction * sign(k) * delta(k);
+        }
+        model.surface(i, t0 + dt, &x) == 0.0
+    })
+}
+
+/// A function watched for sign changes over a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Watched {
+    /// Switching function `i`.
+    Surface(usize),
+    /// Exit function `k` of the sliding motion (two per surface slid along).
+    Exit(usize),
+}
+
+/// The state of one run: the time, state and motion, the values of every watched function at
+/// `(t, x)`, the output so far, and the bookkeeping of events at one instant and of Zeno.
+struct Engine<'a, Md, St, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    /// The model, evaluated counted and checked.
+    probe: Probe<'a, Md, N, S>,
+    opt: &'a Options,
+    stepper: St,
+    t_end: f64,
+    t: f64,
+    x: State<N>,
+    /// Velocity of the motion at `(t, x)`.
+    f: State<N>,
+    motion: Motion<Md::Mode>,
+    /// Side (`±1`) of each surface the state is on.
+    sides: [i8; S],
+    /// Switching-function values at `(t, x)`.
+    hs: [f64; S],
+    /// Rates of watched switching functions at `(t, x)` (0 for unwatched ones).
+    rates: [f64; S],
+    /// Exit-function values of the sliding motion at `(t, x)`.
+    exits: Exits,
+    steps: Vec<Sample<Md::Mode, N>>,
+    outputs: Vec<Sample<Md::Mode, N>>,
+    next_output: usize,
+    events: Vec<Event<Md::Mode, N>>,
+    instant: f64,
+    events_at_instant: usize,
+    /// Per surface: the jumps so far (last time, interval, shrinking count, rebound rate).
+    zeno: [Bounces; S],
+    termination: Termination<Md::Mode, N>,
+    /// The last dense-output point of the current step, `(θ, x)`.
+    dense_cache: Option<(f64, State<N>)>,
+    /// Whether the current step is the retry of a step cut short at an event.
+    retrying: bool,
+    /// The longest next step: the flight of a bounce that begins on a watched surface
+    /// ([`Engine::settle`]), whose return the step must not skip; `+∞` otherwise.
+    bounce: f64,
+}
+
+impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    fn new(
+        model: &'a Md,
+        opt: &'a Options,
+        stepper: St,
+        mode: Md::Mode,
+        t0: f64,
+        x0: State<N>,
+        t_end: f64,
+    ) -> Self {
+        Engine {
+            probe: Probe::new(model),
+            opt,
+            stepper,
+            t_end,
+            t: t0,
+            x: x0,
+            f: State::zeros(),
+            motion: Motion::Mode(mode),
+            sides: [0; S],
+            hs: [0.0; S],
+            rates: [0.0; S],
+            exits: [f64::INFINITY; 2 * MAX_SURFACES],
+            steps: Vec::new(),
+            outputs: Vec::new(),
+            next_output: 0,
+            events: Vec::new(),
+            instant: f64::NAN,
+            events_at_instant: 0,
+            zeno: [Bounces::default(); S],
+            termination: Termination::Completed,
+            dense_cache: None,
+            retrying: false,
+            bounce: f64::INFINITY,
+        }
+    }
+
+    fn here(&self) -> crate::error::At {
+        at(self.probe.model, self.t, &self.motion, &self.x)
+    }
+
+    /// Switching function `i` at the current point.
+    fn surface_here(&mut self, i: usize) -> Result<f64, Error> {
+        self.probe.surface(&self.motion, i, self.t, &self.x)
+    }
+
+    /// Switching function `i` at `(t, x)`, counted and checked.
+    fn surface(&mut self, i: usize, t: f64, x: &State<N>) -> Result<f64, Error> {
+        self.probe.surface(&self.motion, i, t, x)
+    }
+
+    /// The surface a sliding motion slides along.
+    fn sliding_surface(&self) -> Option<usize> {
+        self.motion.sliding_surface()
+    }
+
+    /// Whether surface `i` is watched for crossings in the current motion.
+    fn watch(&self, i: usize) -> Watch {
+        if self.motion.slides_on(i) {
+            Watch::Ignore
+        } else {
+            self.probe.model.watch(self.motion.base_mode(), i)
+        }
+    }
+
+    fn time_tol(&self, t: f64) -> f64 {
+        self.opt.event_tol * t.abs().max(1.0)
+    }
+
+    /// Runs to the end of the span (or to a Zeno termination) and returns the trajectory, or the
+    /// error with the trajectory up to it.
+    fn run(mut self) -> Result<Trajectory<Md::Mode, N>, Failure<Md::Mode, N>> {
+        match self.steps_to_end() {
+            Ok(()) => Ok(self.into_trajectory()),
+            Err(error) => {
+                self.termination = Termination::Failed;
+                Err(Failure {
+                    error,
+                    trajectory: Box::new(self.into_trajectory()),
+                })
+            }
+        }
+    }
+
+    /// The trajectory so far, ending at the current point.
+    fn into_trajectory(mut self) -> Trajectory<Md::Mode, N> {
+        let last = Sample {
+            t: self.t,
+            x: self.x,
+            motion: self.motion,
+        };
+        if self.opt.save_steps && self.steps.last() != Some(&last) {
+            self.steps.push(last);
+        }
+        self.probe.stats.events = self.events.len();
+        Trajectory {
+            steps: self.steps,
+            outputs: self.outputs,
+            events: self.events,
+            stats: self.probe.stats,
+            last,
+            termination: self.termination,
+        }
+    }
+
+    /// Hairer's starting step for the current motion ([`control::initial_step`]).
+    fn initial_step(&mut self) -> Result<f64, Error> {
+        let (probe, motion) = (&mut self.probe, self.motion);
+        control::initial_step(
+            (self.t, &self.x, &self.f),
+            self.t_end,
+            self.opt,
+            self.stepper.order(),
+            motion.degrees_of_freedom(N),
+            |t, x| motion_velocity(probe, motion, t, x),
+        )
+    }
+
+    /// Recomputes the velocity, switching functions, rates and exit values at `(t, x)`.
+    fn refresh(&mut self) -> Result<(), Error> {
+        let (f, point) = motion_eval(&mut self.probe, self.motion, self.t, &self.x)?;
+        self.f = f;
+        let (t, x) = (self.t, self.x);
+        for i in 0..S {
+            self.hs[i] = self.surface(i, t, &x)?;
+            self.rates[i] = if self.watch(i) == Watch::Ignore {
+                0.0
+            } else {
+                self.probe.rate(self.motion.base_mode(), i, t, &x, &f)?
+            };
+        }
+        self.exits = exits_at(&mut self.probe, self.motion, t, &x, point.as_ref())?;
+        Ok(())
+    }
+
+    /// Samples the requested output times in `(t, t_new]` (or `[t, t_new]` at the start).
+    /// Records the output samples up to `t_new` from the dense output `state_at`; in a contact
+    /// each is put back on the guard by a Newton step along its gradient, as the step ends are
+    /// (the dense output is off it by the interpolation's error).
+    fn emit_outputs(&mut self, t_new: f64, state_at: impl Fn(&St, f64) -> State<N>) {
+        while let Some(&to) = self.opt.output_times.get(self.next_output) {
+            if to > t_new {
+                break;
+            }
+            let mut x = state_at(&self.stepper, to);
+            if let Motion::Constrained { surface, .. } = self.motion {
+                let hv = self.probe.model.surface(surface, to, &x);
+                x = onto_guard(&mut self.probe, surface, to, &x, hv);
+            }
+            self.outputs.push(Sample {
+                t: to,
+                x,
+                motion: self.motion,
+            });
+            self.next_output += 1;
+        }
+    }
+
+    fn record_step(&mut self) {
+        if self.opt.save_steps {
+            self.steps.push(Sample {
+                t: self.t,
+                x: self.x,
+                motion: self.motion,
+            });
+        }
+    }
+}

@@ -1,0 +1,457 @@
+//! One step of the run loop: the attempt with the motion's own stages, the step-size control,
+//! the acceptance of the step up to its earliest event, and the projection of a sliding state
+//! back onto its surfaces.
+
+use super::detect::{Interior, Next};
+use super::{Engine, Watched};
+use crate::error::Error;
+use crate::geometry::{gradient, onto_guard};
+use crate::model::{Model, State, Watch};
+use crate::motion::Motion;
+use crate::motion::{direction_of, MAX_SURFACES};
+use crate::options::{Method, SlidingMethod};
+use crate::sliding::constrained::contact_velocity;
+use crate::sliding::constrained::ConstrainedStage;
+use crate::sliding::filippov::FilippovStage;
+use crate::sliding::filippov::{filippov_eval, FilippovEnd};
+use crate::sliding::intersection::onto_surfaces;
+use crate::sliding::intersection::{fold_step, IntersectionStage, FOLD_EXIT};
+use crate::sliding::{exit_values, known_exits, motion_eval, StageEnd};
+use crate::stepper::control::Controller;
+use crate::stepper::scaled_norm;
+use crate::stepper::Stepper;
+use crate::trajectory::Termination;
+
+/// A step with an event is retried ending this fraction of the step past the event.
+const RETRY_MARGIN: f64 = 1e-3;
+
+impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    /// The stepping loop of [`Self::run`], inlined into it so that the engine stays a local
+    /// value the optimiser can keep in registers.
+    #[inline(always)]
+    pub(super) fn steps_to_end(&mut self) -> Result<(), Error> {
+        self.settle()?;
+        self.refresh()?;
+        self.record_step();
+        let (t0, x0) = (self.t, self.x);
+        self.emit_outputs(t0, |_, _| x0);
+        let mut controller = Controller::new(self.stepper.order());
+        let mut resume_h: Option<f64> = None;
+        let mut h = match self.opt.method {
+            Method::DormandPrince => match self.opt.h_init {
+                Some(h) => h,
+                None => self.initial_step()?,
+            },
+            Method::Euler { step } | Method::Rk4 { step } => step,
+        };
+        while self.t < self.t_end && self.termination == Termination::Completed {
+            if self.probe.stats.steps_accepted >= self.opt.max_steps {
+                return Err(Error::StepLimit {
+                    limit: self.opt.max_steps,
+                    at: self.here(),
+                });
+            }
+            if let (true, SlidingMethod::SeedBisection { step, halvings }) =
+                (self.motion.is_sliding(), self.opt.sliding)
+            {
+                self.seed_step(step, halvings)?;
+                continue;
+            }
+            let remaining = self.t_end - self.t;
+            let mut h_try = h.min(self.opt.h_max).min(remaining).min(self.bounce);
+            if remaining - h_try <= self.time_tol(self.t_end) {
+                h_try = remaining;
+            }
+            let h_min = self.opt.smallest_step(self.t);
+            if h_try < h_min && h_try < remaining {
+                return Err(Error::StepSizeUnderflow {
+                    h: h_try,
+                    at: self.here(),
+                });
+            }
+            let (t, x, f) = (self.t, self.x, self.f);
+            let model = self.probe.model;
+            let motion = self.motion;
+            let fold0 = self.exits[FOLD_EXIT];
+            let probe = &mut self.probe;
+            self.dense_cache = None;
+            // One stepper instance per kind of motion, so that each stage runs the motion's own
+            // code (inlined into the stepper) without dispatching on the motion. The last
+            // stage's evaluation (Dormand–Prince's last stage, RK4's f₁ are the end point's)
+            // comes back with what the end of the step needs of a sliding motion.
+            let (x1, end, error) = match motion {
+                Motion::Mode(m) => {
+                    let mut stage = |tt, xx: &State<N>| probe.field(m, tt, xx);
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    (a.x, a.f.map(|(f, ())| (f, None)), a.error)
+                }
+                Motion::Filippov {
+                    surface,
+                    alpha,
+                    beta,
+                    alpha_side,
+                } => {
+                    let mut stage = FilippovStage {
+                        surface,
+                        alpha,
+                        beta,
+                        alpha_side,
+                        probe,
+                    };
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let end = match a.f {
+                        Some((f, p)) => {
+                            if let Some(e) = p.na_error(model, surface, &motion, t + h_try, &a.x) {
+                                return Err(e);
+                            }
+                            Some((f, Some(StageEnd::Filippov(p))))
+                        }
+                        None => None,
+                    };
+                    (a.x, end, a.error)
+                }
+                Motion::Intersection {
+                    surfaces,
+                    count,
+                    modes,
+                    branch,
+                    ..
+                } => {
+                    let mut stage = IntersectionStage {
+                        surfaces,
+                        count,
+                        modes,
+                        branch,
+                        probe,
+                    };
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
+                    (a.x, end, a.error)
+                }
+                Motion::Constrained {
+                    surface,
+                    mode,
+                    direction,
+                    order,
+                } => {
+                    let mut stage = ConstrainedStage {
+                        probe,
+                        surface,
+                        mode,
+                        direction,
+                        order,
+                    };
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Contact(e))));
+                    (a.x, end, a.error)
+                }
+            };
+            if self.stepper.adaptive() {
+                if error.is_nan() || error > 1.0 {
+                    self.probe.stats.steps_rejected += 1;
+                    h = h_try * controller.reject(error);
+                    if h < h_min {
+                        return Err(Error::StepSizeUnderflow { h, at: self.here() });
+                    }
+                    continue;
+                }
+                h = h_try * controller.accept(error);
+            }
+            let t1 = if h_try == remaining {
+                self.t_end
+            } else {
+                t + h_try
+            };
+            self.bounce = f64::INFINITY;
+            match self.advance(t1, h_try, x1, end)? {
+                Next::Done => {}
+                Next::Retry(fraction) => {
+                    // Retry shortened to just past the event; the proposal for the step after
+                    // it is the one this (full) step earned.
+                    self.retrying = true;
+                    resume_h = Some(h);
+                    h = h_try * fraction;
+                    continue;
+                }
+                Next::Shrink => {
+                    // A watched function is not resolved by the step: halve it.
+                    self.probe.stats.steps_rejected += 1;
+                    h = 0.5 * h_try;
+                    controller.reject(f64::INFINITY);
+                    continue;
+                }
+            }
+            self.retrying = false;
+            if let Some(resume) = resume_h.take() {
+                h = resume;
+            }
+            if let Motion::Intersection { count: 2, .. } = motion {
+                h = self.towards_fold(h, motion, t, fold0);
+            }
+        }
+        Ok(())
+    }
+
+    /// The step proposal `h` after a step from `t` on a two-surface intersection `before`
+    /// (scaled discriminant `d0` at its start), bounded by [`fold_step`] while the motion goes
+    /// on: towards a fold of the weights, steps stay where the velocity is smooth.
+    #[inline(never)]
+    pub(super) fn towards_fold(&self, h: f64, before: Motion<Md::Mode>, t: f64, d0: f64) -> f64 {
+        let floor = 1e3 * self.time_tol(self.t);
+        let (d1, dt) = (self.exits[FOLD_EXIT], self.t - t);
+        match fold_step(d0, d1, dt, floor) {
+            Some(limit) if before == self.motion => h.min(limit),
+            _ => h,
+        }
+    }
+
+    /// Handles an accepted step from `t` to `t1` with end state `x1`: finds the earliest event,
+    /// cuts the step there and applies it, or moves to the end of the step.
+    pub(super) fn advance(
+        &mut self,
+        t1: f64,
+        h: f64,
+        x1: State<N>,
+        end: Option<(State<N>, Option<StageEnd<N>>)>,
+    ) -> Result<Next, Error> {
+        let (f1, point) = match end {
+            Some(e) => e,
+            None => motion_eval(&mut self.probe, self.motion, t1, &x1)?,
+        };
+        let mut h1 = [0.0; S];
+        let mut r1 = [0.0; S];
+        let mut watched = [Watch::Ignore; S];
+        for i in 0..S {
+            h1[i] = self.surface(i, t1, &x1)?;
+            watched[i] = self.watch(i);
+            if watched[i] != Watch::Ignore {
+                r1[i] = self.probe.rate(self.motion.base_mode(), i, t1, &x1, &f1)?;
+            }
+        }
+        let e1 = match known_exits(self.motion, point.as_ref()) {
+            Some(e) => e,
+            None => exit_values(&mut self.probe, self.motion, t1, &x1)?,
+        };
+
+        // Points inside the step past a surface, before its end.
+        let mut dips = [None; S];
+        if self.opt.locate_events {
+            for i in 0..S {
+                let side = f64::from(self.sides[i]);
+                let (g0, g1) = (side * self.hs[i], side * h1[i]);
+                let (s0, s1) = (side * self.rates[i] * h, side * r1[i] * h);
+                // On the surface at the start and leaving it to its side (a rebound), a dip
+                // back past it inside the step is as possible as from the side itself.
+                if watched[i] == Watch::Ignore || g0 < 0.0 || (g0 == 0.0 && s0 <= 0.0) {
+                    continue;
+                }
+                match self.interior(i, h, side, [g0, g1, s0, s1], (t1, &x1, &f1))? {
+                    Interior::Clear => {}
+                    Interior::Past(theta, g) => dips[i] = Some((theta, g)),
+                    Interior::Unresolved => {
+                        if self.stepper.adaptive() && h > 1e3 * self.time_tol(self.t) {
+                            return Ok(Next::Shrink);
+                        }
+                    }
+                }
+            }
+        }
+        // The earliest event in the step: (θ, watched function, direction of crossing).
+        let earliest = if self.may_have_event(&watched, &h1, &dips, &e1) {
+            self.earliest_event(h, &watched, &h1, &dips, &e1)?
+        } else {
+            None
+        };
+        // An event inside an adaptive step is located on the dense output, which is a
+        // 4th-order interpolant whose error peaks mid-step. Retry the step once, shortened to
+        // end just past the event, where the interpolant meets the 5th-order solution: the
+        // event is then located (and the state there taken) to the accuracy of the step.
+        if let Some((theta, _, _)) = earliest {
+            if !self.retrying
+                && self.stepper.adaptive()
+                && theta < 1.0 - 2.0 * RETRY_MARGIN
+                && theta * h > 100.0 * self.time_tol(self.t)
+            {
+                return Ok(Next::Retry(theta + RETRY_MARGIN));
+            }
+        }
+        match earliest {
+            None => {
+                let t0 = self.t;
+                self.emit_outputs(t1, |st, to| st.interpolate((to - t0) / h));
+                self.probe.stats.steps_accepted += 1;
+                if self.motion.is_sliding() {
+                    self.probe.stats.sliding_time += t1 - self.t;
+                }
+                self.t = t1;
+                self.x = x1;
+                let known = match (point, self.sliding_surface()) {
+                    (Some(StageEnd::Filippov(p)), Some(i)) => Some((h1[i], p)),
+                    _ => None,
+                };
+                if self.project(known)? {
+                    self.refresh()?;
+                } else {
+                    self.f = f1;
+                    self.hs = h1;
+                    self.rates = r1;
+                    self.exits = e1;
+                    for (side, &hv) in self.sides.iter_mut().zip(&h1) {
+                        if hv != 0.0 {
+                            *side = if hv > 0.0 { 1 } else { -1 };
+                        }
+                    }
+                }
+                self.record_step();
+            }
+            Some((theta, w, dir)) => {
+                let te = if theta >= 1.0 { t1 } else { self.t + theta * h };
+                let xe = if theta >= 1.0 {
+                    x1
+                } else {
+                    self.stepper.interpolate(theta)
+                };
+                let t0 = self.t;
+                self.emit_outputs(te, |st, to| st.interpolate((to - t0) / h));
+                self.probe.stats.steps_accepted += 1;
+                if self.motion.is_sliding() {
+                    self.probe.stats.sliding_time += te - self.t;
+                }
+                self.t = te;
+                self.x = xe;
+                // The dense output at the event is as far off a sliding surface as the step
+                // end would be: the recorded point is projected like every step end.
+                let _ = self.project(None)?;
+                // The other surfaces keep their sides: one crossed at this very instant is
+                // found on the surface, and fired, by `settle`.
+                self.record_step();
+                match w {
+                    Watched::Surface(i) => self.cross(i, dir)?,
+                    Watched::Exit(k) => self.end_sliding(k)?,
+                }
+                if !self.opt.locate_events {
+                    // The naive simulation applies every crossing of the step at its end (with
+                    // located events the others come at their own times).
+                    self.cross_unlocated()?;
+                }
+                self.settle()?;
+                self.refresh()?;
+                self.record_step();
+            }
+        }
+        Ok(Next::Done)
+    }
+    /// Projects a sliding state back onto its surface and says whether the state moved: for
+    /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
+    /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
+    /// state then keeps its velocity, first-same-as-last); on an intersection the orthogonal
+    /// Newton step onto all its surfaces ([`onto_surfaces`], skipped likewise); for a contact
+    /// a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) and, at second order, one
+    /// along the impact direction onto `dh/dt = 0` (`x ← x − d r / D_d r`).
+    ///
+    /// `known`, when given, is the surface value and the Filippov point already evaluated at the
+    /// current state. The Newton step converges quadratically, so a second one is taken only if
+    /// the first leaves the correction above that threshold.
+    pub(super) fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Error> {
+        match self.motion {
+            Motion::Mode(_) => Ok(false),
+            Motion::Filippov {
+                surface,
+                alpha,
+                beta,
+                alpha_side,
+            } => {
+                let mut known = known;
+                let mut moved = false;
+                for _ in 0..2 {
+                    let (hv, point) = match known.take() {
+                        Some((hv, p)) => (hv, Some(p)),
+                        None => (self.surface_here(surface)?, None),
+                    };
+                    if hv == 0.0 {
+                        break;
+                    }
+                    let p = match point {
+                        Some(p) => p,
+                        None => {
+                            let (t, x, p) = (self.t, self.x, &mut self.probe);
+                            filippov_eval(p, surface, alpha, beta, alpha_side, t, &x)?.1
+                        }
+                    };
+                    // dx = c (fα − fβ): its scaled norm against the threshold, squared, as
+                    // c² Σ((fα − fβ)ᵢ/scaleᵢ)² ≤ 1e-6 N, so that the divisions by the scales
+                    // run beside the one by fαn − fβn and no square root follows them (this runs
+                    // after every sliding step).
+                    let c = hv / (p.na - p.nb);
+                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+                    let mut sum = 0.0;
+                    for (d, x) in p.diff.iter().zip(self.x.iter()) {
+                        let r = d / (atol + rtol * x.abs());
+                        sum += r * r;
+                    }
+                    if c * c * sum <= 1e-6 * N as f64 {
+                        break;
+                    }
+                    self.x -= p.diff * c;
+                    moved = true;
+                }
+                Ok(moved)
+            }
+            Motion::Intersection {
+                surfaces, count, ..
+            } => {
+                let k = usize::from(count);
+                let mut moved = false;
+                for _ in 0..2 {
+                    let mut h = [0.0; MAX_SURFACES];
+                    for (hj, &s) in h.iter_mut().zip(&surfaces[..k]) {
+                        *hj = self.surface_here(s)?;
+                    }
+                    if h.iter().all(|&v| v == 0.0) {
+                        break;
+                    }
+                    let mut g = [State::<N>::zeros(); MAX_SURFACES];
+                    for (gj, &s) in g.iter_mut().zip(&surfaces[..k]) {
+                        *gj = gradient(&mut self.probe, s, self.t, &self.x);
+                    }
+                    let Some(dx) = onto_surfaces(&g[..k], &h) else {
+                        break;
+                    };
+                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3 {
+                        break;
+                    }
+                    self.x += dx;
+                    moved = true;
+                }
+                Ok(moved)
+            }
+            Motion::Constrained {
+                surface,
+                mode,
+                direction,
+                order,
+            } => {
+                let hv = self.surface_here(surface)?;
+                self.x = onto_guard(&mut self.probe, surface, self.t, &self.x, hv);
+                if order == 2 {
+                    // Back onto `dh/dt = 0` along the impact direction: `x ← x − d r / D_d r`.
+                    let (t, x, p) = (self.t, self.x, &mut self.probe);
+                    let f = p.field(mode, t, &x)?;
+                    let r = p.rate(mode, surface, t, &x, &f)?;
+                    let dir = direction_of(direction);
+                    let c = contact_velocity(p, mode, surface, dir, 2, t, &x, &f)?;
+                    let dx = c.d * (r / c.along_d);
+                    if dx.iter().all(|v| v.is_finite()) {
+                        self.x -= dx;
+                    }
+                }
+                Ok(true)
+            }
+        }
+    }
+}

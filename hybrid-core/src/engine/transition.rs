@@ -1,0 +1,277 @@
+//! What a located crossing does to the motion: a region switch (crossing, Filippov sliding,
+//! repelling), and the event log with its limit.
+
+use super::Engine;
+use crate::error::{ChainLink, Error, SurfaceRef};
+use crate::model::{Direction, Model, Transition};
+use crate::motion::{Motion, MAX_SURFACES};
+use crate::options::SlidingMethod;
+use crate::stepper::Stepper;
+use crate::trajectory::{Event, EventKind};
+
+/// How many of the last events [`Error::EventLimit`] looks at when the total limit is reached.
+pub(super) const CHAIN_WINDOW: usize = 32;
+
+/// The most distinct events [`Error::EventLimit`] names.
+const CHAIN_LINKS: usize = 8;
+
+impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    /// Applies, in index order, the crossings a step without located events leaves for its
+    /// end: every watched surface whose sign at the current point is opposite to the side
+    /// recorded for it (the surfaces slid along are not watched). Returns whether it applied
+    /// any.
+    pub(super) fn cross_unlocated(&mut self) -> Result<bool, Error> {
+        let mut any = false;
+        for i in 0..S {
+            let side = f64::from(self.sides[i]);
+            let d = if side > 0.0 {
+                Direction::Falling
+            } else {
+                Direction::Rising
+            };
+            if side != 0.0 && self.watch(i).admits(d) && self.surface_here(i)? * side < 0.0 {
+                self.cross(i, d)?;
+                any = true;
+            }
+        }
+        Ok(any)
+    }
+
+    /// A crossing of surface `i` in direction `d` at the current point.
+    pub(super) fn cross(&mut self, i: usize, d: Direction) -> Result<(), Error> {
+        let m = self.motion.base_mode();
+        let transition = self.probe.model.transition(m, i, d, self.t, &self.x);
+        if let Transition::None = transition {
+            self.sides[i] = d.sign() as i8;
+            return Ok(());
+        }
+        if let Transition::Switch(next) = transition {
+            let motion = self.motion;
+            match motion {
+                Motion::Filippov { alpha, .. }
+                    if self.opt.sliding == SlidingMethod::Filippov
+                        && next != alpha
+                        && self.enter_intersection(i, d)? =>
+                {
+                    return Ok(());
+                }
+                Motion::Intersection { count, .. }
+                    if usize::from(count) < MAX_SURFACES && self.enter_intersection(i, d)? =>
+                {
+                    return Ok(());
+                }
+                Motion::Mode(_) if next != m && self.enter_intersection(i, d)? => {
+                    return Ok(());
+                }
+                Motion::Intersection {
+                    surfaces, count, ..
+                } => {
+                    let reason = if usize::from(count) < MAX_SURFACES {
+                        "a further region surface is reached and the modes beyond it do not \
+                         slide back to it"
+                    } else {
+                        "a fourth region surface is reached"
+                    };
+                    return Err(self.intersection_sliding(&surfaces[..usize::from(count)], reason));
+                }
+                _ => {}
+            }
+        }
+        if self.motion.is_sliding() {
+            if let Transition::Jump { mode, state } = transition {
+                if mode == m && self.is_fixed_point(&state) {
+                    // A jump that changes nothing while sliding: not an event.
+                    self.sides[i] = d.sign() as i8;
+                    return Ok(());
+                }
+                if mode == m && self.jump_keeps_sliding(i, &state)? {
+                    let before = self.motion;
+                    self.sides[i] = 0;
+                    self.x = state;
+                    let _ = self.project(None)?;
+                    self.log(i, EventKind::Jump, before)?;
+                    return self.check_zeno(i, d, mode);
+                }
+            }
+            let before = self.motion;
+            let surface = self.sliding_surface().unwrap_or(i);
+            if let Motion::Filippov { alpha_side, .. } = before {
+                // Back in α, on α's side of the surface it slid along (on it, in fact):
+                // `settle` decides with the next field whether it crosses or slides again.
+                self.sides[surface] = alpha_side;
+            }
+            self.motion = Motion::Mode(m);
+            self.log(surface, EventKind::SlidingEnd, before)?;
+        }
+        match transition {
+            Transition::None => Ok(()),
+            Transition::Switch(beta) => self.region(i, d, m, beta),
+            Transition::Jump { mode, state } => self.jump(i, d, m, mode, state),
+        }
+    }
+
+    /// The region mode across surface `s` from mode `m`, crossing it in direction `d`, asked at
+    /// a point just off the surfaces on `m`'s own side (back along its field by
+    /// `√ε (1 + ‖x‖∞)/(1 + ‖f‖∞)`): on a surface itself a model that finds regions by the
+    /// signs of the other surfaces could answer for either side. `None` when the crossing is
+    /// not a switch to another mode.
+    pub(super) fn mode_across(
+        &mut self,
+        m: Md::Mode,
+        s: usize,
+        d: Direction,
+    ) -> Result<Option<Md::Mode>, Error> {
+        let (t, x) = (self.t, self.x);
+        let f = self.probe.field(m, t, &x)?;
+        let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
+        Ok(
+            match self.probe.model.transition(m, s, d, t, &(x - f * tau)) {
+                Transition::Switch(next) if next != m => Some(next),
+                _ => None,
+            },
+        )
+    }
+
+    /// Region switch from `alpha` to `beta` across surface `i`, reached moving in `d`:
+    /// crossing if `beta`'s field carries on in `d`, Filippov sliding if it pushes back.
+    pub(super) fn region(
+        &mut self,
+        i: usize,
+        d: Direction,
+        alpha: Md::Mode,
+        beta: Md::Mode,
+    ) -> Result<(), Error> {
+        let before = self.motion;
+        self.sides[i] = d.sign() as i8;
+        if alpha == beta {
+            return Ok(());
+        }
+        if self.opt.sliding != SlidingMethod::Off {
+            let s = d.sign();
+            let beta_pushes_back = self
+                .contact(beta, i)?
+                .is_some_and(|(dir, _)| dir.sign() * s < 0.0);
+            // `alpha` reached the surface moving in `d`: `settle` found it so (`contact`), or
+            // the step saw it cross. Where its normal component points back (a rounding of a
+            // grazing: it crosses within the event tolerance, as the step saw), `beta` pushing
+            // back still makes it a slide, which ends at once if `alpha` does turn back.
+            if beta_pushes_back {
+                self.motion = Motion::Filippov {
+                    surface: i,
+                    alpha,
+                    beta,
+                    alpha_side: -s as i8,
+                };
+                let _ = self.project(None)?;
+                return self.log(i, EventKind::SlidingStart, before);
+            }
+        }
+        self.motion = Motion::Mode(beta);
+        self.log(i, EventKind::Crossing, before)
+    }
+
+    /// On region surface `i`, mode `m` moves into its own region (direction `d`, no
+    /// transition that way) while the mode across the surface moves away into its region too:
+    /// a repelling surface. Logs it and takes the mode on the positive side (`h > 0`).
+    pub(super) fn repels(&mut self, i: usize, d: Direction, m: Md::Mode) -> Result<bool, Error> {
+        if !matches!(
+            self.probe.model.transition(m, i, d, self.t, &self.x),
+            Transition::None
+        ) {
+            return Ok(false);
+        }
+        let beta = match self
+            .probe
+            .model
+            .transition(m, i, d.reverse(), self.t, &self.x)
+        {
+            Transition::Switch(beta) if beta != m => beta,
+            _ => return Ok(false),
+        };
+        if self.contact(beta, i)?.map(|(dir, _)| dir) != Some(d.reverse()) {
+            return Ok(false);
+        }
+        let before = self.motion;
+        let positive = if d == Direction::Rising { m } else { beta };
+        self.motion = Motion::Mode(positive);
+        self.sides[i] = 1;
+        self.log(i, EventKind::Repelling, before)?;
+        Ok(true)
+    }
+
+    /// Appends an event to the log, enforcing the event limits.
+    pub(super) fn log(
+        &mut self,
+        surface: usize,
+        kind: EventKind,
+        before: Motion<Md::Mode>,
+    ) -> Result<(), Error> {
+        if self.motion != before || kind == EventKind::Jump {
+            self.probe.stats.mode_switches += 1;
+        }
+        self.events.push(Event {
+            t: self.t,
+            surface,
+            kind,
+            before,
+            after: self.motion,
+            x: self.x,
+        });
+        if self.events.len() > self.opt.max_events {
+            return Err(self.event_limit(self.opt.max_events, CHAIN_WINDOW));
+        }
+        if (self.t - self.instant).abs() <= self.time_tol(self.t) {
+            self.events_at_instant += 1;
+            if self.events_at_instant > self.opt.max_events_per_instant {
+                let n = self.events_at_instant;
+                return Err(self.event_limit(self.opt.max_events_per_instant, n));
+            }
+        } else {
+            self.instant = self.t;
+            self.events_at_instant = 1;
+        }
+        Ok(())
+    }
+
+    /// [`Error::EventLimit`] for `limit`, naming the distinct events among the last `last` of
+    /// the log (surface, kind, motion after; in order of first occurrence, at most
+    /// [`CHAIN_LINKS`]).
+    pub(super) fn event_limit(&self, limit: usize, last: usize) -> Error {
+        let mut chain: Vec<ChainLink> = Vec::new();
+        let from = self.events.len().saturating_sub(last);
+        for e in &self.events[from..] {
+            let link = ChainLink {
+                surface: SurfaceRef::of(self.probe.model, e.surface),
+                kind: e.kind,
+                after: e
+                    .after
+                    .named(|i| self.probe.model.surface_name(i))
+                    .to_string(),
+            };
+            if !chain.contains(&link) && chain.len() < CHAIN_LINKS {
+                chain.push(link);
+            }
+        }
+        Error::EventLimit {
+            limit,
+            at: self.here(),
+            chain,
+        }
+    }
+
+    /// [`Error::IntersectionSliding`] on `surfaces` for `reason`, at the current point.
+    pub(super) fn intersection_sliding(&self, surfaces: &[usize], reason: &'static str) -> Error {
+        Error::IntersectionSliding {
+            surfaces: surfaces
+                .iter()
+                .map(|&s| SurfaceRef::of(self.probe.model, s))
+                .collect(),
+            reason,
+            at: self.here(),
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! Contact (constrained sliding) after a jump: when the reset `R` of a guard maps the
+//! state to itself and the mode's field `f` presses into the guard, the state stays on the
+//! guard and moves with
+//!
+//! ```text
+//! v = f + μ d,
+//! ```
+//!
+//! `d` the **impact direction**, in which the reset changes the state (for Newton's law
+//! `v⁺ = c' − e (v⁻ − c')` on a velocity, along that velocity; found as the largest column
+//! of `DR − I`, or declared by [`Model::impact_direction`]), and `μ` the multiplier that keeps the contact: for a
+//! first-order contact (the field crosses the guard at a rate) `dh/dt = 0` along `v`,
+//! `μ = −r_f / (∇h · d)`; for a second-order one (a position-level contact, `h = dh/dt = 0`)
+//! `d²h/dt² = 0` along `v`, `μ = −D_f r / D_d r`, with `r = dh/dt|f` the rate and `D_w` its
+//! derivative along `w`: the model's own ([`Model::rate_derivative`], exact from `model!`),
+//! else Richardson-extrapolated central differences of the rate (`τ` of [`rate_step`](crate::geometry::rate_step)). The
+//! motion is the same for every restitution `e`: `R` only supplies `d`. It lasts while `f`
+//! keeps pressing into the guard (`μ` keeps its sign), which the exit function
+//! `direction · r_f` (first order) or `direction · D_f r` (second order) watches: its zero is
+//! where the contact force vanishes (lift-off).
+
+use crate::error::Error;
+use crate::eval::{at, Probe};
+use crate::geometry::{impact_direction, rate_change, rate_derivative};
+use crate::model::{Direction, Model, State};
+use crate::motion::{direction_of, Exits, Motion, MAX_SURFACES};
+use crate::stepper::Rhs;
+
+/// A contact's velocity at a point, with what its projection and exit need.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ContactPoint<const N: usize> {
+    /// The contact velocity `v = f + μ d`.
+    pub v: State<N>,
+    /// The impact direction `d`.
+    pub d: State<N>,
+    /// What `μ` acts on: `D_d r` (second order) or `∇h · d` (first order).
+    pub along_d: f64,
+    /// How the free field presses into the guard: `D_f r` (second order) or `r_f` (first).
+    pub push: f64,
+}
+
+/// The contact velocity `v = f + μ d` of a constrained motion of contact order `order` on
+/// guard `surface` (module docs), `f` the field of `mode` at `(t, x)` ([`ContactPoint`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    mode: Md::Mode,
+    surface: usize,
+    direction: Direction,
+    order: u8,
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+) -> Result<ContactPoint<N>, Error>
+where
+    Md: Model<N, S>,
+{
+    let motion = Motion::Constrained {
+        surface,
+        mode,
+        direction: direction.sign() as i8,
+        order,
+    };
+    let no_direction = || Error::NonFiniteField(at(probe.model, t, &motion, x));
+    let d = impact_direction(probe, mode, surface, direction, order, t, (x, f))?
+        .ok_or_else(no_direction)?;
+    let (push, along_d) = if order == 2 {
+        let push = rate_change(probe, mode, surface, t, x, f)?;
+        let along_d = rate_derivative(probe, mode, surface, (t, 0.0), x, (&d, f))?;
+        (push, along_d)
+    } else {
+        let push = probe.rate(mode, surface, t, x, f)?;
+        let zero = probe.rate(mode, surface, t, x, &State::zeros())?;
+        (push, probe.rate(mode, surface, t, x, &d)? - zero)
+    };
+    let v = f - d * (push / along_d);
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(ContactPoint {
+            v,
+            d,
+            along_d,
+            push,
+        })
+    } else {
+        Err(no_direction())
+    }
+}
+
+/// The exit values `[direction · push, +∞, …]` of a contact whose free field presses into its
+/// guard at `push` (`D_f r` or `r_f`).
+pub(crate) fn contact_exits(direction: i8, push: f64) -> Exits {
+    let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+    e[0] = f64::from(direction) * push;
+    e
+}
+
+/// The velocity of the contact of `mode` on guard `surface` (watched in `direction`, `±1`;
+/// of order `order`) at `(t, x)`, with its exit values.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn contact_eval<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    surface: usize,
+    mode: Md::Mode,
+    direction: i8,
+    order: u8,
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, Exits), Error>
+where
+    Md: Model<N, S>,
+{
+    let f = probe.field(mode, t, x)?;
+    let d = direction_of(direction);
+    let c = contact_velocity(probe, mode, surface, d, order, t, x, &f)?;
+    Ok((c.v, contact_exits(direction, c.push)))
+}
+
+/// The stages of a step sliding along a guard after a jump ([`Motion::Constrained`]).
+pub(crate) struct ConstrainedStage<'a, 'm, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    pub probe: &'a mut Probe<'m, Md, N, S>,
+    pub surface: usize,
+    pub mode: Md::Mode,
+    pub direction: i8,
+    pub order: u8,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for ConstrainedStage<'_, '_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    /// The contact's exit values, for the end of the step.
+    type Extra = Exits;
+
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
+        let (s, m, d, o) = (self.surface, self.mode, self.direction, self.order);
+        contact_eval(self.probe, s, m, d, o, t, x)
+    }
+
+    /// `N − 1`: the motion keeps the state on the guard.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(1).max(1)
+    }
+}

@@ -1,0 +1,222 @@
+//! Filippov sliding on a region surface `h = 0` between modes α and β: with the normal
+//! components `fαn = dh/dt|fα`, `fβn = dh/dt|fβ` (seed eqs. 5–6)
+//!
+//! ```text
+//! v = r fα + (1 − r) fβ,   r = fβn / (fβn − fαn)
+//! ```
+//!
+//! is the convex combination of the two fields that is tangent to the surface. It is defined
+//! while both fields push into the surface; `r` reaches 1 where `fαn = 0` (α becomes tangent
+//! and the motion continues in α) and 0 where `fβn = 0` (it continues in β).
+
+use crate::error::{Error, SurfaceRef};
+use crate::eval::{all_finite, at, non_finite_surface, Probe};
+use crate::geometry::gradient;
+use crate::model::{Model, State};
+use crate::motion::{Exits, Motion, MAX_SURFACES};
+use crate::stepper::Rhs;
+
+/// What the driver keeps of a Filippov point: the normal components (the exit values) and the
+/// difference of the fields `fα − fβ` (the direction of the projection), without the fields.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FilippovEnd<const N: usize> {
+    pub diff: State<N>,
+    pub na: f64,
+    pub nb: f64,
+}
+
+/// The velocity `v = fβ + (fα − fβ) r` of sliding on `surface` between `alpha` and `beta` at
+/// `(t, x)` as a stage of a step evaluates it, with what the driver keeps of the point: `v` and
+/// `fβn` checked for finiteness (a non-finite field makes `v` non-finite), `fαn` left to
+/// [`FilippovEnd::na_error`] where the end of the step reads it — the stages before the last
+/// need neither it nor `fα − fβ`, and then the compiler does not compute them there.
+/// `alpha_side` names the motion in an error.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn filippov_stage<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    alpha_side: i8,
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, FilippovEnd<N>), Error>
+where
+    Md: Model<N, S>,
+{
+    probe.stats.field_evaluations += 2;
+    probe.stats.surface_evaluations += 2;
+    let p = probe.model.filippov_velocity(surface, alpha, beta, t, x);
+    let v = p.velocity;
+    if all_finite(&v, [p.nb]) {
+        let end = FilippovEnd {
+            diff: p.diff,
+            na: p.na,
+            nb: p.nb,
+        };
+        Ok((v, end))
+    } else {
+        Err(filippov_error(
+            probe, surface, alpha, beta, alpha_side, t, x,
+        ))
+    }
+}
+
+/// [`filippov_stage`] with `fαn` checked too: the velocity and the point at `(t, x)`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    alpha_side: i8,
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, FilippovEnd<N>), Error>
+where
+    Md: Model<N, S>,
+{
+    let (v, end) = filippov_stage(probe, surface, alpha, beta, alpha_side, t, x)?;
+    let motion = Motion::Filippov {
+        surface,
+        alpha,
+        beta,
+        alpha_side,
+    };
+    match end.na_error(probe.model, surface, &motion, t, x) {
+        None => Ok((v, end)),
+        Some(e) => Err(e),
+    }
+}
+
+impl<const N: usize> FilippovEnd<N> {
+    /// The error of a non-finite `fαn` (which [`filippov_stage`] leaves to the end of the
+    /// step) on `surface`, naming `motion` at `(t, x)`; `None` when `fαn` is finite. An
+    /// `Option` rather than a `Result` carrying the point: the caller branches on it without
+    /// the point making a round trip through memory behind the error's size.
+    #[inline]
+    pub(crate) fn na_error<Md, const S: usize>(
+        &self,
+        model: &Md,
+        surface: usize,
+        motion: &Motion<Md::Mode>,
+        t: f64,
+        x: &State<N>,
+    ) -> Option<Error>
+    where
+        Md: Model<N, S>,
+    {
+        if self.na.is_finite() {
+            None
+        } else {
+            Some(non_finite_surface(model, surface, motion, t, x))
+        }
+    }
+}
+
+/// The error of a non-finite Filippov velocity (cold: out of the stage loop): at a two-fold,
+/// where `fβn − fαn` vanishes with both, [`Error::TwoFold`]; otherwise a non-finite field.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn filippov_error<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    alpha_side: i8,
+    t: f64,
+    x: &State<N>,
+) -> Error
+where
+    Md: Model<N, S>,
+{
+    let motion = Motion::Filippov {
+        surface,
+        alpha,
+        beta,
+        alpha_side,
+    };
+    let here = at(probe.model, t, &motion, x);
+    match two_fold(probe, surface, alpha, beta, t, x, TWO_FOLD) {
+        Ok(true) => Error::TwoFold {
+            surface: SurfaceRef::of(probe.model, surface),
+            at: here,
+        },
+        // A non-finite field or normal component: the velocity's own error.
+        Ok(false) | Err(_) => Error::NonFiniteField(here),
+    }
+}
+
+/// The least relative size [`two_fold`] takes a normal component for (`10⁻⁶`).
+pub(crate) const TWO_FOLD: f64 = 1e-6;
+
+/// Whether `(t, x)` is a two-fold of `surface` between `alpha` and `beta`: both normal
+/// components vanish, `|∇h · f| ≤ rel ‖∇h‖ ‖f‖` (∞-norms, `∇h` by central differences) for
+/// both fields.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn two_fold<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    surface: usize,
+    alpha: Md::Mode,
+    beta: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    rel: f64,
+) -> Result<bool, Error>
+where
+    Md: Model<N, S>,
+{
+    let p = probe.filippov_point_checked(surface, alpha, beta, t, x)?;
+    let g = gradient(probe, surface, t, x).amax();
+    let tangent = |n: f64, f: &State<N>| n.abs() <= rel * g * f.amax();
+    Ok(tangent(p.na, &p.fa) && tangent(p.nb, &p.fb))
+}
+
+/// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
+pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovEnd<N>) -> Exits {
+    let s = f64::from(alpha_side);
+    let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
+    (e[0], e[1]) = (-s * p.na, s * p.nb);
+    e
+}
+
+/// The stages of a Filippov sliding step: [`filippov_stage`] inlined into every stage of the
+/// stepper, with what it keeps of the Filippov point ([`FilippovEnd`]) as the stage's extra
+/// value.
+pub(crate) struct FilippovStage<'a, 'm, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    pub probe: &'a mut Probe<'m, Md, N, S>,
+    pub surface: usize,
+    pub alpha: Md::Mode,
+    pub beta: Md::Mode,
+    pub alpha_side: i8,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for FilippovStage<'_, '_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    type Extra = FilippovEnd<N>;
+
+    #[inline(always)]
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, FilippovEnd<N>), Error> {
+        filippov_stage(
+            self.probe,
+            self.surface,
+            self.alpha,
+            self.beta,
+            self.alpha_side,
+            t,
+            x,
+        )
+    }
+
+    /// `N − 1`: the motion keeps the state on the surface.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(1).max(1)
+    }
+}
