@@ -12,6 +12,8 @@ pub struct ModelDef {
     pub states: Vec<StateDecl>,
     pub surfaces: Vec<SurfaceDef>,
     pub modes: Vec<ModeDef>,
+    /// The path of the `hybrid` crate from a `crate = path;` item (`::hybrid` without one).
+    pub krate: Option<syn::Path>,
 }
 
 /// `param name: Type = default;`

@@ -6,13 +6,16 @@
 //! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`, with `rate` for the
 //! exact rates of the surfaces, `rate_derivative` for the derivatives of those rates on the
 //! guards of jumps, and `simplify` for the symbolic difference of two fields), each in its own
-//! module; `expand_model` runs it on a `proc_macro2::TokenStream`, so it is testable outside
+//! module, the fallback of a model with errors in `fallback`, and the crate's path in the
+//! generated code in `paths`; `expand_model` runs it on a `proc_macro2::TokenStream`, so it is testable outside
 //! the compiler.
 
 mod ast;
 mod check;
 mod expand;
+mod fallback;
 mod parse;
+mod paths;
 mod rate;
 mod rate_derivative;
 mod simplify;
@@ -26,11 +29,12 @@ pub(crate) fn expand_model(input: TokenStream) -> TokenStream {
         Ok(def) => def,
         Err(e) => return e.to_compile_error(),
     };
+    let root = def.krate.as_ref();
     match check::check(&def) {
-        Ok(checked) => expand::expand(&checked),
+        Ok(checked) => paths::rebase(expand::expand(&checked), root),
         Err(e) => {
             let mut out = e.to_compile_error();
-            out.extend(expand::fallback(&def));
+            out.extend(paths::rebase(fallback::fallback(&def), root));
             out
         }
     }

@@ -3,7 +3,8 @@
 //!
 //! ```text
 //! model    := attrs vis "model" Ident "{" item* "}"
-//! item     := "param" Ident ":" Type "=" Expr ";"
+//! item     := "crate" "=" Path ";"
+//!           | "param" Ident ":" Type "=" Expr ";"
 //!           | "state" Ident ("," Ident)* ","? ";"
 //!           | "surface" Ident "=" Expr ";"
 //!           | "mode" Ident ("where" cond (("," | "&&") cond)*)? "{" body* "}"
@@ -52,6 +53,7 @@ impl Parse for ModelDef {
             states: Vec::new(),
             surfaces: Vec::new(),
             modes: Vec::new(),
+            krate: None,
         };
         while !content.is_empty() {
             parse_item(&content, &mut def)?;
@@ -66,7 +68,25 @@ impl Parse for ModelDef {
 fn parse_item(input: ParseStream, def: &mut ModelDef) -> Result<()> {
     let attrs = input.call(Attribute::parse_outer)?;
     let look = input.lookahead1();
-    if look.peek(kw::param) {
+    if look.peek(Token![crate]) {
+        let keyword = input.parse::<Token![crate]>()?;
+        input.parse::<Token![=]>()?;
+        let path = input.call(syn::Path::parse_mod_style)?;
+        input.parse::<Token![;]>()?;
+        if def.krate.is_some() {
+            return Err(Error::new(
+                keyword.span,
+                "the path of the `hybrid` crate is given twice: keep one `crate = path;`",
+            ));
+        }
+        if let Some(attr) = attrs.first() {
+            return Err(Error::new_spanned(
+                attr,
+                "`crate = path;` takes no attributes",
+            ));
+        }
+        def.krate = Some(path);
+    } else if look.peek(kw::param) {
         input.parse::<kw::param>()?;
         let name = input.parse()?;
         input.parse::<Token![:]>()?;

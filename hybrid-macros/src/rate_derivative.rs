@@ -176,9 +176,9 @@ pub fn rate_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStre
             __mode: #enum_name,
             __surface: usize,
             t: f64,
-            __x: &::hybrid::State<#n>,
+            __x: &::__hybrid_root::State<#n>,
             __dt: f64,
-            __w: &::hybrid::State<#n>,
+            __w: &::__hybrid_root::State<#n>,
         ) -> ::core::option::Option<f64> {
             #bind
             match __mode {

@@ -62,6 +62,21 @@ fn reference_models_expand_to_valid_items() {
     }
 }
 
+/// With `crate = path;` every path into the crate goes through `path`, and none through
+/// `::hybrid`.
+#[test]
+fn a_crate_path_item_roots_every_generated_path() {
+    let src = BALL.replacen(
+        "pub model BouncingBall {",
+        "pub model BouncingBall { crate = ::sim;",
+        1,
+    );
+    let text = pretty(&src);
+    assert!(text.contains("impl ::sim::Model<2"), "{text}");
+    assert!(text.contains("::sim::State<2usize>"), "{text}");
+    assert!(!text.contains("hybrid::"), "{text}");
+}
+
 /// `filippov_point` gets one fused arm per surface and ordered pair of region modes that meet
 /// across it, and no arm for modes that cannot meet there.
 #[test]
