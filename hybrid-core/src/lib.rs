@@ -48,7 +48,7 @@ mod motion;
 mod options;
 mod root;
 mod sliding;
-pub mod stepper;
+mod stepper;
 mod trajectory;
 
 pub use engine::simulate;
@@ -59,5 +59,4 @@ pub use model::{
 pub use motion::{Motion, NamedMotion};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
-pub use root::{narrow, Bracket};
 pub use trajectory::{Event, EventKind, Sample, Stats, Termination, Trajectory};
