@@ -15,8 +15,7 @@
 //! `cargo bench --bench baselines`. Under `cargo test` (no `--bench`) every configuration runs
 //! once at a loose engine tolerance, so the benchmark cannot rot.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use hybrid::{simulate, Error, Method, Options, SlidingMethod, Stats};

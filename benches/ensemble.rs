@@ -5,8 +5,7 @@
 //!
 //! `cargo bench --bench ensemble`. Under `cargo test` the sweep has 49 runs.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hybrid::{simulate, Options};

@@ -4,8 +4,7 @@
 //! and the bouncing ball (`e = 0.8`, `t ∈ [0, 3]`). Setup prints steps, field evaluations and
 //! events; `bash benches/peers/run.sh` runs the peer and then this benchmark.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use hybrid::{simulate, Options, Stats};

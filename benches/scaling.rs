@@ -13,8 +13,7 @@
 //!
 //! `cargo bench --bench scaling`.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use hybrid::{simulate, Direction, Model, Options, State, Transition, Watch};

@@ -16,10 +16,8 @@
 //! `cargo bench --bench sliding_cost`; ratios in BENCHMARKS.md. After the criterion groups it
 //! prints the engine/limit ratios timed interleaved ([`interleaved`]), the steadier measure.
 
-#[path = "common/interleaved.rs"]
-mod interleaved;
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
+use hybrid_models::interleaved;
 
 use criterion::{criterion_group, Criterion};
 use hybrid::{simulate, Motion, Options};

@@ -10,10 +10,10 @@
 //! modes, 0.0833 and 0.25) both fields push into the surface once `p` is large enough, and the
 //! exact solution slides along `L = Lth`.
 //!
-//! The model is `examples/models/evaporator.rs`. Run with
+//! The model is `hybrid-models/src/evaporator.rs`. Run with
 //! `cargo run --release --example evaporator`.
 
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, Options, Trajectory};
 use models::evaporator::{Evaporator, EvaporatorMode};

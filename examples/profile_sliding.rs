@@ -10,7 +10,7 @@
 //! `valgrind --tool=callgrind target/release/examples/profile_sliding [runs] [problem] [t_end]`
 //! (see BENCHMARKS.md).
 
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, Options};
 use models::evaporator::{

@@ -4,11 +4,11 @@
 //! left), the seed's Algorithm 1, and the engine (Dormand–Prince with Filippov and constrained
 //! sliding), writes SVG plots (and PNG copies) and the CSV of every curve, and prints a table
 //! per model: steps, field evaluations, mode switches, time sliding, error against the exact
-//! reference (`examples/models`) and wall time.
+//! reference (`hybrid-models`) and wall time.
 //!
 //! `cargo run --release --example seed_figures [output-folder]` (default `out/seed_figures`).
 
-mod models;
+use hybrid_models as models;
 mod plot;
 
 use hybrid::{simulate, Options, State, Stats, Trajectory};

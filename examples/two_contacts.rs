@@ -1,4 +1,4 @@
-//! Two friction contacts that stick at once: two masses on one belt (`examples/models/
+//! Two friction contacts that stick at once: two masses on one belt (`hybrid-models/src/
 //! two_contacts.rs`), simulated by the engine — which slides on each contact's surface and on
 //! their intersection — and by fixed-step forward Euler without sliding handling, which
 //! chatters on both. Prints the engine's event log and the counts, and writes a figure of the
@@ -6,7 +6,7 @@
 //!
 //! `cargo run --release --example two_contacts [output-folder]` (default `out/two_contacts`).
 
-mod models;
+use hybrid_models as models;
 mod plot;
 
 use hybrid::{simulate, Options, Trajectory};

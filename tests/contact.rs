@@ -7,8 +7,7 @@
 //! `v = c'(t)`, whatever the restitution of the impact law `v⁺ = c' − e (v⁻ − c')`, and it ends
 //! where the free acceleration `−g` stops pressing into the guard, `c''(t) = −g`.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, EventKind, Motion, Options, State, Termination};
 use models::rider::{Rider, RiderMode};

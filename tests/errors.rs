@@ -1,7 +1,7 @@
 //! Every error the engine returns, produced and asserted: typed, never a panic, naming the
 //! time, mode and state where it happened.
 
-mod common;
+use hybrid_models::hand_written as common;
 
 use common::*;
 use hybrid::nalgebra::vector;

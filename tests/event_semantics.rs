@@ -2,8 +2,7 @@
 //! per crossing, a state at rest on a surface (or moving along it) completes, and nothing
 //! crosses inside a step unseen. Each case against a closed form or a physical fact.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, Error, EventKind, Motion, Options};
 use std::f64::consts::PI;

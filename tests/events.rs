@@ -1,7 +1,7 @@
 //! Event location: transversal crossings, jumps, Zeno, direction filters, double crossings,
 //! simultaneous events, and convergence of the integrators.
 
-mod common;
+use hybrid_models::hand_written as common;
 
 use common::*;
 use hybrid::nalgebra::vector;

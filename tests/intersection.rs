@@ -7,11 +7,10 @@
 //! field of the engine is each relay's own Filippov sliding, `λ₀ = (1 + a + ramp·t)/2`,
 //! `λ₁ = (1 + b)/2` (weights of the positive sides).
 //!
-//! Three and four surfaces use the hand-written `RelayArray` of `examples/models` (bitmask
+//! Three and four surfaces use the hand-written `RelayArray` of `hybrid-models` (bitmask
 //! modes, a witness coordinate in the same way).
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, Error, EventKind, Model, Motion, Options, State, Trajectory};
 use models::relay_array::RelayArray;

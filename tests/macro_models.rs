@@ -1,14 +1,13 @@
-//! The engine's hand-written test models (tests/common) rewritten with `hybrid::model!` (the
-//! bouncing ball is the one of `examples/models`): the trajectories must be bit-identical — the
+//! The engine's hand-written test models (`hybrid_models::hand_written`) rewritten with `hybrid::model!` (the
+//! bouncing ball is the one of `hybrid-models`): the trajectories must be bit-identical — the
 //! macro adds nothing and loses nothing. The one exception by design is the sliding velocity,
 //! which the macro computes from the symbolic difference of the fields
 //! (`Model::filippov_velocity`) and so rounds differently: there the macro model with the
 //! trait's default velocity must be bit-identical, and the macro's own velocity agree to
 //! rounding.
 
-mod common;
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
+use hybrid_models::hand_written as common;
 
 use common::*;
 use hybrid::nalgebra::vector;

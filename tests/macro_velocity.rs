@@ -3,8 +3,7 @@
 //! default) to rounding; the difference cancels exactly what the fields share; and pairs it
 //! cannot subtract symbolically (different `let`s) take the default path bit for bit.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use hybrid::nalgebra::vector;
 use hybrid::{FilippovVelocity, Model, State};

@@ -1,8 +1,7 @@
 //! Models beyond the seed, each against its closed-form answer: stick-slip friction on a belt,
 //! relay feedback with a sliding mode, and a sliding-mode controller.
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, EventKind, Motion, Options};
 use models::relay::{Relay, RelayMode};

@@ -2,7 +2,7 @@
 //! Filippov system and the bouncing ball stay at their closed-form times, and every run ends
 //! without an error.
 
-mod common;
+use hybrid_models::hand_written as common;
 
 use common::*;
 use hybrid::nalgebra::vector;

@@ -2,13 +2,12 @@
 //! independent reference, cheaper than fixed-step Euler at equal error, and sliding that ends
 //! where the physics says.
 //!
-//! The references (`examples/models/`) are computed without the engine: closed forms where they
+//! The references (`hybrid-models/src/`) are computed without the engine: closed forms where they
 //! exist, the matrix exponential for the linear phases, bisection on closed forms for event
 //! times, and a classic RK4 at a step of 1e-4 for the one nonlinear phase (the evaporator's
 //! sliding motion under a rising inflow).
 
-#[path = "../examples/models/mod.rs"]
-mod models;
+use hybrid_models as models;
 
 use hybrid::{simulate, EventKind, Motion, Options, Termination};
 use models::ball::{Ball, BallMode};

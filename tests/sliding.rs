@@ -1,7 +1,7 @@
 //! Sliding motion: Filippov sliding on region surfaces, constrained sliding after a jump,
 //! chatter-freedom, and the seed's Algorithm 1.
 
-mod common;
+use hybrid_models::hand_written as common;
 
 use common::*;
 use hybrid::nalgebra::vector;

@@ -2,23 +2,20 @@
 //! engine and of the limit alternate, `rounds` times, and each keeps its fastest batch. On a
 //! machine whose other load comes and goes, the minima of interleaved batches move by about 1 %
 //! between invocations where criterion's medians of separately timed benchmarks move by 10–15 %
-//! (BENCHMARKS.md, section 2). Shared by `benches/sliding_cost.rs`, which prints the table after
+//! (BENCHMARKS.md, section 2). Used by `benches/sliding_cost.rs`, which prints the table after
 //! its criterion groups, and `examples/sliding_ratio.rs`, which compares versions of the engine.
 //!
 //! The problems: the evaporator from the start of its sliding for 200 time units, the 2-D
 //! closed-form system sliding from `t = 1` to `t = 1.7` (also from `t = 1` to `1 + 1e-7`, one
 //! step: the fixed cost of a run), and a contact: a mass riding a platform `a sin ωt` after an
 //! impact (`e = ½`) from `t = 0` to `0.09`, before its lift-off at `0.0961`, against its
-//! contact motion written out as a smooth mode (`y' = v`, `v' = c''(t)`). Both files that
-//! include this one declare `mod models`.
+//! contact motion written out as a smooth mode (`y' = v`, `v' = c''(t)`).
 
-use crate::models::evaporator::{
+use crate::evaporator::{
     Evaporator, EvaporatorMode, EvaporatorOnSurface, EvaporatorOnSurfaceMode, Reference,
 };
-use crate::models::filippov2d::{
-    Filippov2d, Filippov2dMode, Filippov2dOnSurface, Filippov2dOnSurfaceMode,
-};
-use crate::models::rider::{Rider, RiderMode, RiderOnPlatform, RiderOnPlatformMode};
+use crate::filippov2d::{Filippov2d, Filippov2dMode, Filippov2dOnSurface, Filippov2dOnSurfaceMode};
+use crate::rider::{Rider, RiderMode, RiderOnPlatform, RiderOnPlatformMode};
 use hybrid::{simulate, Motion, Options};
 use std::hint::black_box;
 use std::time::Instant;

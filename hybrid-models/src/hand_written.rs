@@ -1,7 +1,6 @@
 //! Hand-written models implementing the contract, with their closed-form solutions. Each
 //! gives its switching functions' rates exactly, as a careful implementation would (and as the
 //! macro generates them).
-#![allow(dead_code)]
 
 use hybrid::nalgebra::vector;
 use hybrid::{Direction, Model, State, Transition, Watch};

@@ -1,5 +1,5 @@
 //! The 2-D Filippov system with a closed-form sliding motion (the engine's tests use a
-//! hand-written copy in `tests/common`): below `x₂ = 0` the field is `(2, 1 − x₁)`, above it
+//! hand-written copy in `hybrid_models::hand_written`): below `x₂ = 0` the field is `(2, 1 − x₁)`, above it
 //! `(0, −1)`. On the surface both push into it while `x₁ < 1`; Filippov's construction gives
 //! `r = 1/(2 − x₁)` and `x₁' = 2/(2 − x₁)`, so from `(0, 0)` at `t = 1`,
 //! `x₁(t) = 2 − 2√(2 − t)`, until the tangency `x₁ = 1` at `t = 7/4`.
