@@ -83,7 +83,13 @@ pub struct Options {
     pub locate_events: bool,
     /// Root finder for event location.
     pub root_finder: RootFinder,
-    /// Event times are located to within `event_tol · max(1, |t|)`.
+    /// The time resolution of events, `τ(t) = event_tol · max(1, |t|)`. Event times are
+    /// located to within `τ`; crossings closer than `τ` in one step are simultaneous (the
+    /// lower surface index goes first); events within `τ` of an instant's first count towards
+    /// [`Self::max_events_per_instant`]; a step that would end within `τ` of `t_end` takes the
+    /// rest of the span; a state that reaches a surface within a few `τ` at its rate is on it;
+    /// and an event further than `100 τ` into a step is located again on the step retried to
+    /// end past it.
     pub event_tol: f64,
     /// A jump keeps a sliding motion when its reset leaves the state within `surface_tol` of
     /// the sliding surface, and a region crossing within `surface_tol` of another region

@@ -174,7 +174,7 @@ where
             let first = theta0 + (1.0 - theta0) / k as f64;
             let mut start = (g0 * side > 0.0).then_some((theta0, g0));
             let mut theta = first;
-            while start.is_none() && (theta - theta0) * h > self.time_tol(t) {
+            while start.is_none() && (theta - theta0) * h > self.tol.search_floor(t) {
                 let g = self.watched_at(w, t, h, theta)?;
                 if g * side > 0.0 {
                     start = Some((theta, g));
@@ -213,7 +213,7 @@ where
                 None => return Ok(None),
             }
         }
-        let tol = self.theta_tol(h);
+        let tol = self.tol.root(self.t, h);
         let root_finder = self.opt.root_finder;
         let bracket = narrow(
             |theta| self.watched_at(w, t, h, theta),
@@ -329,15 +329,6 @@ where
         Ok(false)
     }
 
-    /// The event tolerance in units `θ` of a step of size `h`, the smaller of those at its
-    /// ends (the smallest over the step, `max(1, |t|)` being convex): a crossing located to it
-    /// is within the tolerance at the event that the tests on the surface there allow
-    /// ([`super::settle::on_surface`]). Taken at the end, a long step located a crossing
-    /// near its start past what those tests accept.
-    pub(super) fn theta_tol(&self, h: f64) -> f64 {
-        self.time_tol(self.t).min(self.time_tol(self.t + h)) / h
-    }
-
     /// Whether a crossing of `w` at `θ` comes before `best`: earlier by more than the event
     /// tolerance, or within it and of a lower index (surfaces by index, then exit functions).
     pub(super) fn earlier(
@@ -354,7 +345,7 @@ where
         match best {
             None => true,
             Some((b, bw, _)) => {
-                let tol = self.theta_tol(h);
+                let tol = self.tol.tie(self.t, h);
                 theta < b - tol || (theta <= b + tol && index(w) < index(bw))
             }
         }
@@ -461,7 +452,7 @@ where
                     if g * side > 0.0 {
                         None
                     } else {
-                        let tol = self.theta_tol(h);
+                        let tol = self.tol.root(self.t, h);
                         let (t0, finder) = (self.t, self.opt.root_finder);
                         let bracket = narrow(
                             |theta| self.watched_at(w, t0, h, theta),

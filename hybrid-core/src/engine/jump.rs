@@ -27,7 +27,9 @@ where
         let kappa = curvature(&mut self.probe, m, i, self.t, &self.x)?;
         if kappa * r < 0.0 {
             let flight = 2.0 * (r / kappa).abs();
-            self.bounce = self.bounce.min(flight.max(self.time_tol(self.t)));
+            self.bounce = self
+                .bounce
+                .min(flight.max(self.tol.shortest_flight(self.t)));
         }
         Ok(())
     }
@@ -160,7 +162,7 @@ where
         let r0 = self.probe.rate(m, i, t, &x, &f0)?;
         // The crossing was located to the event tolerance at the approach's rate `r0`: the
         // reset state is that far past the guard at most, whatever the rebound's rate.
-        if on_surface(hr, r.abs().max(r0.abs()), self.time_tol(t), state) {
+        if on_surface(hr, r.abs().max(r0.abs()), self.tol.on_surface(t), state) {
             let unchanged = (r - r0).abs() <= 1e-6 * r0.abs().max(r.abs());
             return Ok(if unchanged { past } else { 0 });
         }

@@ -24,9 +24,11 @@ mod seed;
 mod settle;
 mod slide;
 mod step;
+mod tolerance;
 mod transition;
 mod zeno;
 
+use self::tolerance::Tolerances;
 use self::zeno::Bounces;
 use crate::error::{Error, Failure, SurfaceRef};
 use crate::eval::{at, Probe};
@@ -201,6 +203,8 @@ where
     /// The model, evaluated counted and checked.
     probe: Probe<'a, Md, N, S>,
     opt: &'a Options,
+    /// The time tolerances, one per job.
+    tol: Tolerances,
     stepper: St,
     t_end: f64,
     t: f64,
@@ -251,6 +255,7 @@ where
         Engine {
             probe: Probe::new(model),
             opt,
+            tol: Tolerances::new(opt),
             stepper,
             t_end,
             t: t0,
@@ -301,10 +306,6 @@ where
         } else {
             self.probe.model.watch(self.motion.base_mode(), i)
         }
-    }
-
-    fn time_tol(&self, t: f64) -> f64 {
-        self.opt.event_tol * t.abs().max(1.0)
     }
 
     /// Runs to the end of the span (or to a Zeno termination) and returns the trajectory, or the

@@ -62,7 +62,7 @@ where
                 }
             };
             let r = self.probe.rate(m, i, self.t, &self.x, &f)?;
-            let on = on_surface(hv, r, self.time_tol(self.t), &self.x);
+            let on = on_surface(hv, r, self.tol.on_surface(self.t), &self.x);
             let watch = self.watch(i);
             if !on || watch == Watch::Ignore || self.motion.is_sliding() {
                 if self.motion.is_sliding()
@@ -159,7 +159,7 @@ where
         let f = self.probe.field(mode, self.t, &self.x)?;
         let (r, err) = rate_estimate(&mut self.probe, i, self.t, &self.x, &f);
         if r.abs() > 4.0 * err {
-            let tau = self.time_tol(self.t);
+            let tau = self.tol.tangency(self.t);
             let (t1, x1) = (self.t + tau, self.x + f * tau);
             let f1 = self.probe.field(mode, t1, &x1)?;
             let r0 = self.probe.rate(mode, i, self.t, &self.x, &f)?;

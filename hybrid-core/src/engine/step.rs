@@ -63,7 +63,7 @@ where
             }
             let remaining = self.t_end - self.t;
             let mut h_try = h.min(self.opt.h_max).min(remaining).min(self.bounce);
-            if remaining - h_try <= self.time_tol(self.t_end) {
+            if remaining - h_try <= self.tol.end_snap(self.t_end) {
                 h_try = remaining;
             }
             let h_min = self.opt.smallest_step(self.t);
@@ -201,7 +201,7 @@ where
     /// on: towards a fold of the weights, steps stay where the velocity is smooth.
     #[inline(never)]
     pub(super) fn towards_fold(&self, h: f64, before: Motion<Md::Mode>, t: f64, d0: f64) -> f64 {
-        let floor = 1e3 * self.time_tol(self.t);
+        let floor = self.tol.fold_floor(self.t);
         let (d1, dt) = (self.exits[FOLD_EXIT], self.t - t);
         match fold_step(d0, d1, dt, floor) {
             Some(limit) if before == self.motion => h.min(limit),
@@ -253,7 +253,7 @@ where
                     Interior::Clear => {}
                     Interior::Past(theta, g) => dips[i] = Some((theta, g)),
                     Interior::Unresolved => {
-                        if self.stepper.adaptive() && h > 1e3 * self.time_tol(self.t) {
+                        if self.stepper.adaptive() && h > self.tol.shrink_floor(self.t) {
                             return Ok(Next::Shrink);
                         }
                     }
@@ -274,7 +274,7 @@ where
             if !self.retrying
                 && self.stepper.adaptive()
                 && theta < 1.0 - 2.0 * RETRY_MARGIN
-                && theta * h > 100.0 * self.time_tol(self.t)
+                && theta * h > self.tol.retry(self.t)
             {
                 return Ok(Next::Retry(theta + RETRY_MARGIN));
             }

@@ -224,7 +224,7 @@ where
         if self.events.len() > self.opt.max_events {
             return Err(self.event_limit(self.opt.max_events, CHAIN_WINDOW));
         }
-        if (self.t - self.instant).abs() <= self.time_tol(self.t) {
+        if (self.t - self.instant).abs() <= self.tol.same_instant(self.t) {
             self.events_at_instant += 1;
             if self.events_at_instant > self.opt.max_events_per_instant {
                 let n = self.events_at_instant;
