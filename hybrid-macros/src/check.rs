@@ -1,5 +1,15 @@
 //! Semantic checks: resolves names to indices and collects every mistake as a `syn::Error`
-//! spanned on the offending token, so one build reports all of them.
+//! spanned on the offending token, so one build reports all of them. The checks, in the order
+//! [`check`] runs them, each with its reason on its function:
+//!
+//! | check | rejects |
+//! |---|---|
+//! | [`check_not_empty`] | a model without states or without modes |
+//! | [`check_names`] | a name declared twice in any namespace; `t` and `__…` names |
+//! | [`check_index_constants`] | states and surfaces whose `NAME` constants collide |
+//! | [`check_surfaces_vary`] | a surface that reads neither a state nor `t` |
+//! | [`check_mode`] | per mode: unknown surfaces in `where`, unknown, duplicate or missing derivatives; jumps on unknown surfaces, directions or modes, on the mode's own region surfaces, or unreachable behind an unguarded one; resets of unknown states or of one state twice; empty impact directions; `zeno` clauses on unknown surfaces or modes, or twice |
+//! | [`check_regions_disjoint`] | two region modes whose sign patterns overlap |
 
 use crate::ast::*;
 use proc_macro2::Span;
@@ -97,6 +107,32 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
     let surfaces: Vec<&Ident> = def.surfaces.iter().map(|s| &s.name).collect();
     let modes: Vec<&Ident> = def.modes.iter().map(|m| &m.name).collect();
 
+    check_not_empty(&mut cx, def);
+    check_names(&mut cx, def);
+    check_index_constants(&mut cx, def);
+    check_surfaces_vary(&mut cx, def, &states);
+    let checked_modes: Vec<CheckedMode<'_>> = def
+        .modes
+        .iter()
+        .map(|mode| check_mode(&mut cx, mode, &states, &surfaces, &modes))
+        .collect();
+    check_regions_disjoint(&mut cx, &checked_modes);
+
+    match cx.errors.into_iter().reduce(|mut a, b| {
+        a.combine(b);
+        a
+    }) {
+        Some(e) => Err(e),
+        None => Ok(Checked {
+            def,
+            modes: checked_modes,
+        }),
+    }
+}
+
+/// A model needs a state to move and a mode to move it: without either there is nothing to
+/// simulate (and no mode type to generate).
+fn check_not_empty(cx: &mut Ctx, def: &ModelDef) {
     if def.states.is_empty() {
         cx.error(
             def.name.span(),
@@ -115,8 +151,12 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
             ),
         );
     }
+}
 
-    // Duplicate and reserved names across every namespace.
+/// Names are shared by every namespace (parameters, states and surfaces are all `let`
+/// bindings of the generated code, modes its variants): a duplicate would shadow another, and
+/// `t` (the time) and names beginning `__` (the generated code's own) are reserved.
+fn check_names(cx: &mut Ctx, def: &ModelDef) {
     let mut seen: HashMap<String, &'static str> = HashMap::new();
     let all = def
         .params
@@ -142,9 +182,11 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
             seen.insert(text, kind);
         }
     }
+}
 
-    // The index constants (`NAME` for `name`) of states and surfaces must not collide with each
-    // other or with the generated `STATE_NAMES`, `SURFACE_NAMES` and `MODES`.
+/// The index constants (`NAME` for `name`) of states and surfaces must not collide with each
+/// other or with the generated `STATE_NAMES`, `SURFACE_NAMES` and `MODES`.
+fn check_index_constants(cx: &mut Ctx, def: &ModelDef) {
     let mut constants: HashMap<String, &Ident> = HashMap::new();
     for name in def
         .states
@@ -169,11 +211,13 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
             constants.insert(constant, name);
         }
     }
+}
 
-    // A surface whose expression reads neither a state nor `t` is constant during a run: it
-    // never changes sign, and a surface identically zero separates nothing.
+/// A surface whose expression reads neither a state nor `t` is constant during a run: it never
+/// changes sign, and a surface identically zero separates nothing.
+fn check_surfaces_vary(cx: &mut Ctx, def: &ModelDef, states: &[&Ident]) {
     for surface in &def.surfaces {
-        if !mentions_any(&surface.expr, &states) {
+        if !mentions_any(&surface.expr, states) {
             cx.error(
                 syn::spanned::Spanned::span(&surface.expr),
                 format!(
@@ -184,13 +228,11 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
             );
         }
     }
+}
 
-    let mut checked_modes = Vec::new();
-    for mode in &def.modes {
-        checked_modes.push(check_mode(&mut cx, mode, &states, &surfaces, &modes));
-    }
-
-    // Two region modes whose patterns can hold at once claim the same region.
+/// Two region modes whose sign patterns can hold at once would claim the same region, and the
+/// mode at a point would be ambiguous.
+fn check_regions_disjoint(cx: &mut Ctx, checked_modes: &[CheckedMode<'_>]) {
     for (j, b) in checked_modes.iter().enumerate() {
         if b.region.is_empty() {
             continue;
@@ -214,17 +256,6 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
                 );
             }
         }
-    }
-
-    match cx.errors.into_iter().reduce(|mut a, b| {
-        a.combine(b);
-        a
-    }) {
-        Some(e) => Err(e),
-        None => Ok(Checked {
-            def,
-            modes: checked_modes,
-        }),
     }
 }
 
@@ -280,6 +311,8 @@ fn check_assignments(
     out
 }
 
+/// The checks of one mode (the module's table), resolving its region, derivatives, jumps and
+/// `zeno` clauses to indices.
 fn check_mode<'a>(
     cx: &mut Ctx,
     mode: &'a ModeDef,
