@@ -202,3 +202,146 @@ fn method(m: &ExprMethodCall, part: Option<u32>, names: &Names) -> Option<Deriv>
     };
     Some(Deriv::Expr(quote! { (#outer * #da) }))
 }
+
+#[cfg(test)]
+mod tests {
+    //! The derivative is checked by value: a small evaluator of the supported forms (written
+    //! here, independent of the generated code) evaluates both `h` and the emitted `D h` at a
+    //! point, and `D h` must match the central difference of `h` along the direction.
+    use super::*;
+    use std::collections::HashMap;
+    use syn::parse_quote;
+
+    /// The value of `e` with the names bound in `env` (`__f[i]` as `__f{i}`).
+    fn eval(e: &Expr, env: &HashMap<String, f64>) -> f64 {
+        match e {
+            Expr::Lit(l) => match &l.lit {
+                Lit::Float(f) => f.base10_parse().unwrap(),
+                Lit::Int(i) => i.base10_parse::<i64>().unwrap() as f64,
+                _ => panic!("literal"),
+            },
+            Expr::Path(p) => env[&p.path.get_ident().unwrap().to_string()],
+            Expr::Paren(p) => eval(&p.expr, env),
+            Expr::Group(g) => eval(&g.expr, env),
+            Expr::Unary(u) => -eval(&u.expr, env),
+            Expr::Cast(c) => eval(&c.expr, env),
+            Expr::Index(i) => {
+                let Expr::Lit(syn::ExprLit {
+                    lit: Lit::Int(k), ..
+                }) = &*i.index
+                else {
+                    panic!("index")
+                };
+                env[&format!("__f{}", k.base10_parse::<usize>().unwrap())]
+            }
+            Expr::Binary(b) => {
+                let (l, r) = (eval(&b.left, env), eval(&b.right, env));
+                match b.op {
+                    BinOp::Add(_) => l + r,
+                    BinOp::Sub(_) => l - r,
+                    BinOp::Mul(_) => l * r,
+                    BinOp::Div(_) => l / r,
+                    _ => panic!("operator"),
+                }
+            }
+            Expr::Field(f) => {
+                let Expr::MethodCall(m) = &*f.base else {
+                    panic!("field")
+                };
+                let (s, c) = eval(&m.receiver, env).sin_cos();
+                match &f.member {
+                    Member::Unnamed(i) if i.index == 0 => s,
+                    _ => c,
+                }
+            }
+            Expr::MethodCall(m) => {
+                let a = eval(&m.receiver, env);
+                let arg = |k: usize| eval(&m.args[k], env);
+                match m.method.to_string().as_str() {
+                    "sin" => a.sin(),
+                    "cos" => a.cos(),
+                    "tan" => a.tan(),
+                    "exp" => a.exp(),
+                    "ln" => a.ln(),
+                    "sqrt" => a.sqrt(),
+                    "abs" => a.abs(),
+                    "signum" => a.signum(),
+                    "powi" => a.powi(arg(0) as i32),
+                    "powf" => a.powf(arg(0)),
+                    other => panic!("method {other}"),
+                }
+            }
+            other => panic!("unsupported {}", quote!(#other)),
+        }
+    }
+
+    /// `D h` along `f = (0.7, −1.3)` with `D t = 1`, by the differentiator and by the central
+    /// difference of `h` (step `10⁻⁵`, truncation `~10⁻¹⁰` for these smooth `h`), at
+    /// `x = 0.8, y = 1.9, t = 0.4, p = 2.5`.
+    fn check(h: Expr) {
+        let (x, y): (Ident, Ident) = (parse_quote!(x), parse_quote!(y));
+        let p: Ident = parse_quote!(p);
+        let states = [&x, &y];
+        let params = [&p];
+        let along = along_f;
+        let names = Names::of_surface(&states, &params, &along, Some(quote!(1.0)));
+        let d = match derivative(&h, &names).expect("supported") {
+            Deriv::Zero => quote!(0.0),
+            Deriv::Expr(t) => t,
+        };
+        let d: Expr = syn::parse2(d).expect("the derivative parses");
+        let f = [0.7, -1.3];
+        let at = |s: f64| {
+            HashMap::from([
+                ("x".to_string(), 0.8 + s * f[0]),
+                ("y".to_string(), 1.9 + s * f[1]),
+                ("t".to_string(), 0.4 + s),
+                ("p".to_string(), 2.5),
+                ("__f0".to_string(), f[0]),
+                ("__f1".to_string(), f[1]),
+            ])
+        };
+        let eps = 1e-5;
+        let difference = (eval(&h, &at(eps)) - eval(&h, &at(-eps))) / (2.0 * eps);
+        let exact = eval(&d, &at(0.0));
+        assert!(
+            (exact - difference).abs() <= 1e-8 * (1.0 + difference.abs()),
+            "{}: {exact} against {difference}",
+            quote!(#h)
+        );
+    }
+
+    #[test]
+    fn rates_of_the_supported_forms_match_the_difference_of_the_value() {
+        check(parse_quote!(x * y - p));
+        check(parse_quote!(-x + t * p));
+        check(parse_quote!(x / (1.0 + y * y)));
+        check(parse_quote!(p / x - y / p));
+        check(parse_quote!((x * t).sin() + y.cos() * x.tan()));
+        check(parse_quote!(x.exp() * y.ln()));
+        check(parse_quote!((x * x + y * y).sqrt() - 1.0));
+        check(parse_quote!(x.powi(3) - y.powf(2.5)));
+        check(parse_quote!((x - y).abs() * y));
+        check(parse_quote!(x.sin_cos().0 * (y * t).sin_cos().1));
+        check(parse_quote!(y.signum() * x + ((2) as f64) * t));
+    }
+
+    #[test]
+    fn constants_have_no_rate_and_unknown_forms_none() {
+        let x: Ident = parse_quote!(x);
+        let p: Ident = parse_quote!(p);
+        let (states, params) = ([&x], [&p]);
+        let along = along_f;
+        let flow = Names::of_surface(&states, &params, &along, Some(quote!(1.0)));
+        let frozen = Names::of_surface(&states, &params, &along, None);
+        let is_zero = |e: Expr, n: &Names| matches!(derivative(&e, n), Some(Deriv::Zero));
+        assert!(is_zero(parse_quote!(p * 2.0 + p.sin()), &flow));
+        // With the time held, `t` is a constant.
+        assert!(is_zero(parse_quote!(t * p), &frozen));
+        assert!(!is_zero(parse_quote!(t * p), &flow));
+        // A user function, an unknown name, a non-constant exponent: no symbolic rate.
+        assert!(derivative(&parse_quote!(f(x)), &flow).is_none());
+        assert!(derivative(&parse_quote!(x + q), &flow).is_none());
+        assert!(derivative(&parse_quote!(x.powi(x as i32)), &flow).is_none());
+    }
+}
