@@ -8,6 +8,34 @@ use core::fmt::{self, Debug, Display};
 use std::sync::Arc;
 use thiserror::Error;
 
+/// An [`Error`](enum@Error) behind one pointer: the error type inside the engine. A `Result`
+/// of a value and a `Fault` is one word larger than the value (a `Result<f64, Fault>` comes
+/// back in two registers), where one that carried the error inline would take the size of its
+/// largest variant and go through memory on every return of the hot path.
+/// [`crate::simulate`] hands the error itself to the user.
+#[derive(Debug)]
+pub(crate) struct Fault(Box<Error>);
+
+impl From<Error> for Fault {
+    #[cold]
+    #[inline(never)]
+    fn from(error: Error) -> Self {
+        Fault(Box::new(error))
+    }
+}
+
+impl Fault {
+    /// The error.
+    pub(crate) fn error(&self) -> &Error {
+        &self.0
+    }
+
+    /// The error, unboxed.
+    pub(crate) fn into_error(self) -> Error {
+        *self.0
+    }
+}
+
 /// A switching surface as errors name it: its index and, when the model names its surfaces
 /// ([`Model::surface_name`]), its name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

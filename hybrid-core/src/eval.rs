@@ -3,7 +3,7 @@
 //! [`Stats`] counters, and turns a non-finite value into the typed error that names the time,
 //! the motion and the state.
 
-use crate::error::{At, Error, SurfaceRef};
+use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::model::{Direction, FilippovPoint, Model, State, Transition};
 use crate::motion::Motion;
 use crate::trajectory::Stats;
@@ -87,18 +87,18 @@ where
         mode: Md::Mode,
         t: f64,
         x: &State<N>,
-    ) -> Result<State<N>, Error> {
+    ) -> Result<State<N>, Fault> {
         self.stats.field_evaluations += 1;
         let f = self.model.field(mode, t, x);
         if all_finite(&f, []) {
             Ok(f)
         } else {
-            Err(Error::NonFiniteField(at(
+            Err(Fault::from(Error::NonFiniteField(at(
                 self.model,
                 t,
                 &Motion::Mode(mode),
                 x,
-            )))
+            ))))
         }
     }
 
@@ -111,13 +111,19 @@ where
         t: f64,
         x: &State<N>,
         f: &State<N>,
-    ) -> Result<f64, Error> {
+    ) -> Result<f64, Fault> {
         self.stats.surface_evaluations += 1;
         let r = self.model.surface_rate(i, t, x, f);
         if r.is_finite() {
             Ok(r)
         } else {
-            Err(non_finite_surface(self.model, i, &Motion::Mode(mode), t, x))
+            Err(Fault::from(non_finite_surface(
+                self.model,
+                i,
+                &Motion::Mode(mode),
+                t,
+                x,
+            )))
         }
     }
 
@@ -148,25 +154,25 @@ where
         beta: Md::Mode,
         t: f64,
         x: &State<N>,
-    ) -> Result<FilippovPoint<N>, Error> {
+    ) -> Result<FilippovPoint<N>, Fault> {
         let p = self.filippov_point(surface, alpha, beta, t, x);
         for (f, n, mode) in [(&p.fa, p.na, alpha), (&p.fb, p.nb, beta)] {
             if !f.iter().all(|c| c.is_finite()) {
-                return Err(Error::NonFiniteField(at(
+                return Err(Fault::from(Error::NonFiniteField(at(
                     self.model,
                     t,
                     &Motion::Mode(mode),
                     x,
-                )));
+                ))));
             }
             if !n.is_finite() {
-                return Err(non_finite_surface(
+                return Err(Fault::from(non_finite_surface(
                     self.model,
                     surface,
                     &Motion::Mode(mode),
                     t,
                     x,
-                ));
+                )));
             }
         }
         Ok(p)
@@ -181,7 +187,7 @@ where
         direction: Direction,
         t: f64,
         x: &State<N>,
-    ) -> Result<State<N>, Error> {
+    ) -> Result<State<N>, Fault> {
         let motion = Motion::Constrained {
             surface,
             mode,
@@ -190,14 +196,14 @@ where
         };
         match self.model.transition(mode, surface, direction, t, x) {
             Transition::Jump { state, .. } if state.iter().all(|v| v.is_finite()) => Ok(state),
-            Transition::Jump { .. } => Err(Error::NonFiniteReset {
+            Transition::Jump { .. } => Err(Fault::from(Error::NonFiniteReset {
                 surface: SurfaceRef::of(self.model, surface),
                 at: at(self.model, t, &motion, x),
-            }),
-            _ => Err(Error::ResetUndefined {
+            })),
+            _ => Err(Fault::from(Error::ResetUndefined {
                 surface: SurfaceRef::of(self.model, surface),
                 at: at(self.model, t, &motion, x),
-            }),
+            })),
         }
     }
 
@@ -209,13 +215,13 @@ where
         i: usize,
         t: f64,
         x: &State<N>,
-    ) -> Result<f64, Error> {
+    ) -> Result<f64, Fault> {
         self.stats.surface_evaluations += 1;
         let h = self.model.surface(i, t, x);
         if h.is_finite() {
             Ok(h)
         } else {
-            Err(non_finite_surface(self.model, i, motion, t, x))
+            Err(Fault::from(non_finite_surface(self.model, i, motion, t, x)))
         }
     }
 }

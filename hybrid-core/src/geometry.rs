@@ -3,7 +3,7 @@
 //! `d²h/dt²`), gradients, a short flow, the projection onto a guard, and the impact direction
 //! of a reset.
 
-use crate::error::Error;
+use crate::error::{Error, Fault};
 use crate::eval::{non_finite_surface, Probe};
 use crate::model::{time_scale, Direction, Model, State, EPS_CBRT, EPS_QUARTER};
 use crate::motion::Motion;
@@ -29,7 +29,7 @@ fn rate_along<Md, const N: usize, const S: usize>(
     x: &State<N>,
     w: &State<N>,
     tau: f64,
-) -> Result<f64, Error>
+) -> Result<f64, Fault>
 where
     Md: Model<N, S>,
 {
@@ -74,7 +74,7 @@ pub(crate) fn rate_derivative<Md, const N: usize, const S: usize>(
     (t, dt): (f64, f64),
     x: &State<N>,
     (w, f): (&State<N>, &State<N>),
-) -> Result<f64, Error>
+) -> Result<f64, Fault>
 where
     Md: Model<N, S>,
 {
@@ -88,13 +88,13 @@ where
     if c.is_finite() {
         Ok(c)
     } else {
-        Err(non_finite_surface(
+        Err(Fault::from(non_finite_surface(
             probe.model,
             i,
             &Motion::Mode(mode),
             t,
             x,
-        ))
+        )))
     }
 }
 
@@ -109,7 +109,7 @@ pub(crate) fn rate_change<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     f: &State<N>,
-) -> Result<f64, Error>
+) -> Result<f64, Fault>
 where
     Md: Model<N, S>,
 {
@@ -136,7 +136,7 @@ pub(crate) fn impact_direction<Md, const N: usize, const S: usize>(
     order: u8,
     t: f64,
     (x, f): (&State<N>, &State<N>),
-) -> Result<Option<State<N>>, Error>
+) -> Result<Option<State<N>>, Fault>
 where
     Md: Model<N, S>,
 {
@@ -158,11 +158,11 @@ where
         let column = |eps: f64| {
             let mut xj = *x;
             xj[j] += eps;
-            Ok::<_, Error>((probe.reset(mode, surface, direction, t, &xj)? - xj - base) / eps)
+            Ok::<_, Fault>((probe.reset(mode, surface, direction, t, &xj)? - xj - base) / eps)
         };
         let eps = EPS_CBRT * (1.0 + x[j].abs());
         let col = match column(eps) {
-            Err(Error::ResetUndefined { .. }) => column(-eps)?,
+            Err(f) if matches!(f.error(), Error::ResetUndefined { .. }) => column(-eps)?,
             other => other?,
         };
         let Some(col) = unit(col) else {
@@ -194,7 +194,7 @@ pub(crate) fn curvature<Md, const N: usize, const S: usize>(
     i: usize,
     t: f64,
     x: &State<N>,
-) -> Result<f64, Error>
+) -> Result<f64, Fault>
 where
     Md: Model<N, S>,
 {
@@ -216,7 +216,7 @@ pub(crate) fn flow<Md, const N: usize, const S: usize>(
     x: &State<N>,
     f: &State<N>,
     tau: f64,
-) -> Result<State<N>, Error>
+) -> Result<State<N>, Fault>
 where
     Md: Model<N, S>,
 {

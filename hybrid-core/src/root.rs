@@ -4,7 +4,7 @@
 //! (or zero) throughout, so the located point `b` is always past the crossing: restarting the
 //! integration from `b` never re-detects the same event.
 
-use crate::error::Error;
+use crate::error::Fault;
 use crate::options::RootFinder;
 
 /// A bracket around a sign change: `g(left)` has the starting sign, `g(right)` the other sign
@@ -34,9 +34,9 @@ pub fn narrow<G>(
     mut gb: f64,
     tol: f64,
     method: RootFinder,
-) -> Result<Bracket, Error>
+) -> Result<Bracket, Fault>
 where
-    G: FnMut(f64) -> Result<f64, Error>,
+    G: FnMut(f64) -> Result<f64, Fault>,
 {
     let side = ga.signum();
     let mut evaluations = 0;

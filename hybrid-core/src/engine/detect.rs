@@ -3,7 +3,7 @@
 //! crossings, and the root of the earliest.
 
 use super::{Engine, Watched};
-use crate::error::Error;
+use crate::error::Fault;
 use crate::geometry::exact_rate_derivative;
 use crate::model::{Direction, Model, State, Watch};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
@@ -122,7 +122,7 @@ where
         t: f64,
         h: f64,
         theta: f64,
-    ) -> Result<f64, Error> {
+    ) -> Result<f64, Fault> {
         // Several watched functions are often evaluated at the same θ of a step: interpolate
         // once.
         let x = match self.dense_cache {
@@ -155,7 +155,7 @@ where
         g1: f64,
         side: f64,
         inside: Option<(f64, f64)>,
-    ) -> Result<Option<f64>, Error> {
+    ) -> Result<Option<f64>, Fault> {
         let t = self.t;
         let inside = inside.filter(|&(theta, g)| theta > theta0 && g * side <= 0.0);
         let past = crossed(g0 * side, g1 * side);
@@ -252,7 +252,7 @@ where
         side: f64,
         ends: [f64; 4],
         end: (f64, &State<N>, &State<N>),
-    ) -> Result<Interior, Error> {
+    ) -> Result<Interior, Fault> {
         let w = Watched::Surface(i);
         let t = self.t;
         let gm = side * self.watched_at(w, t, h, 0.5)?;
@@ -312,7 +312,7 @@ where
         q: &Quartic,
         margin: f64,
         (t1, x1, f1): (f64, &State<N>, &State<N>),
-    ) -> Result<bool, Error> {
+    ) -> Result<bool, Fault> {
         let Motion::Mode(mode) = self.motion else {
             return Ok(false);
         };
@@ -383,7 +383,7 @@ where
         h1: &[f64; S],
         dips: &[Option<(f64, f64)>; S],
         e1: &Exits,
-    ) -> Result<Option<(f64, Watched, Direction)>, Error> {
+    ) -> Result<Option<(f64, Watched, Direction)>, Fault> {
         let mut earliest: Option<(f64, Watched, Direction)> = None;
         // The plain sign change with the earliest secant estimate goes first, so that the
         // others are mostly dismissed by one evaluation at its crossing (below).

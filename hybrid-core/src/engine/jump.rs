@@ -3,7 +3,7 @@
 
 use super::settle::on_surface;
 use super::Engine;
-use crate::error::{Error, SurfaceRef};
+use crate::error::{Error, Fault, SurfaceRef};
 use crate::eval::at;
 use crate::geometry::{curvature, flow, onto_guard, probe_step};
 use crate::model::{Direction, Model, State, Transition};
@@ -23,7 +23,7 @@ where
     /// after the flight `2|r/κ|`, and a step that started exactly on the surface would not see
     /// a return and a second departure inside it (the dense output leaves the surface, comes
     /// back and goes on past it). The next step is bounded by that flight.
-    pub(super) fn bound_bounce(&mut self, m: Md::Mode, i: usize, r: f64) -> Result<(), Error> {
+    pub(super) fn bound_bounce(&mut self, m: Md::Mode, i: usize, r: f64) -> Result<(), Fault> {
         let kappa = curvature(&mut self.probe, m, i, self.t, &self.x)?;
         if kappa * r < 0.0 {
             let flight = 2.0 * (r / kappa).abs();
@@ -39,7 +39,7 @@ where
     /// (`|h| ≤ surface_tol`) and both fields still press into it there (both exit values
     /// positive). The sliding then goes on from the reset state with one `Jump` event, instead
     /// of ending, jumping and starting again.
-    pub(super) fn jump_keeps_sliding(&mut self, i: usize, state: &State<N>) -> Result<bool, Error> {
+    pub(super) fn jump_keeps_sliding(&mut self, i: usize, state: &State<N>) -> Result<bool, Fault> {
         let Motion::Filippov { surface, .. } = self.motion else {
             return Ok(false);
         };
@@ -75,12 +75,12 @@ where
         m: Md::Mode,
         mode: Md::Mode,
         state: State<N>,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Fault> {
         if !state.iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFiniteReset {
+            return Err(Fault::from(Error::NonFiniteReset {
                 surface: SurfaceRef::of(self.probe.model, i),
                 at: self.here(),
-            });
+            }));
         }
         let before = self.motion;
         if self.opt.sliding != SlidingMethod::Off && mode == m {
@@ -152,7 +152,7 @@ where
         d: Direction,
         (m, mode): (Md::Mode, Md::Mode),
         state: &State<N>,
-    ) -> Result<i8, Error> {
+    ) -> Result<i8, Fault> {
         let past = d.sign() as i8;
         let (t, x) = (self.t, self.x);
         let hr = self.surface(i, t, state)?;
@@ -174,11 +174,11 @@ where
             return Ok(0);
         }
         if r * d.sign() < 0.0 && self.probe.model.watch(mode, i).admits(d) {
-            return Err(Error::ResetPastGuard {
+            return Err(Fault::from(Error::ResetPastGuard {
                 surface: SurfaceRef::of(self.probe.model, i),
                 value: hr,
                 at: at(self.probe.model, t, &Motion::Mode(mode), state),
-            });
+            }));
         }
         Ok(past)
     }
@@ -198,7 +198,7 @@ where
         i: usize,
         d: Direction,
         order: u8,
-    ) -> Result<bool, Error> {
+    ) -> Result<bool, Fault> {
         let (t, x) = (self.t, self.x);
         let f = self.probe.field(mode, t, &x)?;
         let delta = probe_step(&x, &f);

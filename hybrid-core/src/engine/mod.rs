@@ -30,7 +30,7 @@ mod zeno;
 
 use self::tolerance::Tolerances;
 use self::zeno::Bounces;
-use crate::error::{Error, Failure, SurfaceRef};
+use crate::error::{Error, Failure, Fault, SurfaceRef};
 use crate::eval::{at, Probe};
 use crate::geometry::onto_guard;
 use crate::model::{Model, State, Watch};
@@ -76,7 +76,7 @@ where
             termination: Termination::Failed,
         };
         return Err(Failure {
-            error,
+            error: error.into_error(),
             trajectory: Box::new(trajectory),
         });
     }
@@ -100,12 +100,12 @@ fn check_problem<Md, const N: usize, const S: usize>(
     x0: State<N>,
     t_end: f64,
     options: &Options,
-) -> Result<(), Error>
+) -> Result<(), Fault>
 where
     Md: Model<N, S>,
 {
     if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
-        return Err(Error::InvalidTimeSpan { t0, t_end });
+        return Err(Fault::from(Error::InvalidTimeSpan { t0, t_end }));
     }
     options.validate(t0, t_end)?;
     let mut bad = None;
@@ -115,22 +115,22 @@ where
         }
     });
     if let Some(e) = bad {
-        return Err(e);
+        return Err(Fault::from(e));
     }
     if !x0.iter().all(|v| v.is_finite()) {
-        return Err(Error::NonFiniteInitialState(at(
+        return Err(Fault::from(Error::NonFiniteInitialState(at(
             model,
             t0,
             &Motion::Mode(mode),
             &x0,
-        )));
+        ))));
     }
     for i in 0..S {
         if identically_zero(model, i, t0, &x0) {
-            return Err(Error::IdenticallyZeroSurface {
+            return Err(Fault::from(Error::IdenticallyZeroSurface {
                 surface: SurfaceRef::of(model, i),
                 at: at(model, t0, &Motion::Mode(mode), &x0),
-            });
+            }));
         }
     }
     Ok(())
@@ -285,12 +285,12 @@ where
     }
 
     /// Switching function `i` at the current point.
-    fn surface_here(&mut self, i: usize) -> Result<f64, Error> {
+    fn surface_here(&mut self, i: usize) -> Result<f64, Fault> {
         self.probe.surface(&self.motion, i, self.t, &self.x)
     }
 
     /// Switching function `i` at `(t, x)`, counted and checked.
-    fn surface(&mut self, i: usize, t: f64, x: &State<N>) -> Result<f64, Error> {
+    fn surface(&mut self, i: usize, t: f64, x: &State<N>) -> Result<f64, Fault> {
         self.probe.surface(&self.motion, i, t, x)
     }
 
@@ -313,10 +313,10 @@ where
     fn run(mut self) -> Result<Trajectory<Md::Mode, N>, Failure<Md::Mode, N>> {
         match self.steps_to_end() {
             Ok(()) => Ok(self.into_trajectory()),
-            Err(error) => {
+            Err(fault) => {
                 self.termination = Termination::Failed;
                 Err(Failure {
-                    error,
+                    error: fault.into_error(),
                     trajectory: Box::new(self.into_trajectory()),
                 })
             }
@@ -345,7 +345,7 @@ where
     }
 
     /// Hairer's starting step for the current motion ([`control::initial_step`]).
-    fn initial_step(&mut self) -> Result<f64, Error> {
+    fn initial_step(&mut self) -> Result<f64, Fault> {
         let (probe, motion) = (&mut self.probe, self.motion);
         control::initial_step(
             (self.t, &self.x, &self.f),
@@ -358,7 +358,7 @@ where
     }
 
     /// Recomputes the velocity, switching functions, rates and exit values at `(t, x)`.
-    fn refresh(&mut self) -> Result<(), Error> {
+    fn refresh(&mut self) -> Result<(), Fault> {
         let (f, point) = motion_eval(&mut self.probe, self.motion, self.t, &self.x)?;
         self.f = f;
         let (t, x) = (self.t, self.x);

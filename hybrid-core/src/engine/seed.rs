@@ -1,7 +1,7 @@
 //! The seed paper's Algorithm 1 as a sliding stepper.
 
 use super::Engine;
-use crate::error::Error;
+use crate::error::Fault;
 use crate::model::Model;
 use crate::motion::{direction_of, Motion};
 use crate::sliding::exit_values;
@@ -18,7 +18,7 @@ where
     /// whose prediction stays on its own side. After a jump (constrained sliding) the step is a
     /// forward-Euler step followed by the reset, for as long as the field presses into the
     /// guard.
-    pub(super) fn seed_step(&mut self, step: f64, halvings: u32) -> Result<(), Error> {
+    pub(super) fn seed_step(&mut self, step: f64, halvings: u32) -> Result<(), Fault> {
         let dt = step.min(self.t_end - self.t);
         let t1 = self.t + dt;
         let x0 = self.x;
@@ -60,7 +60,9 @@ where
             } => {
                 // Not entered with this method (see `Engine::cross`).
                 let reason = "the seed's algorithm slides on one surface at a time";
-                return Err(self.intersection_sliding(&surfaces[..usize::from(count)], reason));
+                return Err(Fault::from(
+                    self.intersection_sliding(&surfaces[..usize::from(count)], reason),
+                ));
             }
             Motion::Constrained {
                 surface,

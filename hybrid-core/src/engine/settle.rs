@@ -3,7 +3,7 @@
 
 use super::transition::CHAIN_WINDOW;
 use super::Engine;
-use crate::error::Error;
+use crate::error::Fault;
 use crate::geometry::{rate_change, rate_estimate};
 use crate::model::{Direction, Model, State, Watch};
 use crate::options::SlidingMethod;
@@ -37,7 +37,7 @@ where
     /// not slide on while the state is within `surface_tol` of it (or in its zero band): there
     /// the sign of `h` is rounding or the projection's residue, and the side is the one the
     /// transition into the motion chose.
-    pub(super) fn settle(&mut self) -> Result<(), Error> {
+    pub(super) fn settle(&mut self) -> Result<(), Fault> {
         let first_event = self.events.len();
         let mut i = 0;
         let mut guard = 0;
@@ -130,7 +130,9 @@ where
             if guard > self.opt.max_events_per_instant {
                 let n = self.events.len() - first_event;
                 let n = if n == 0 { CHAIN_WINDOW } else { n };
-                return Err(self.event_limit(self.opt.max_events_per_instant, n));
+                return Err(Fault::from(
+                    self.event_limit(self.opt.max_events_per_instant, n),
+                ));
             }
             // Anything changed: examine every surface again from the start.
             i = if (self.motion, self.x, self.events.len()) != before {
@@ -155,7 +157,7 @@ where
         &mut self,
         mode: Md::Mode,
         i: usize,
-    ) -> Result<Option<(Direction, u8)>, Error> {
+    ) -> Result<Option<(Direction, u8)>, Fault> {
         let f = self.probe.field(mode, self.t, &self.x)?;
         let (r, err) = rate_estimate(&mut self.probe, i, self.t, &self.x, &f);
         if r.abs() > 4.0 * err {

@@ -2,7 +2,7 @@
 //! from an intersection, and the motion that follows the end of a slide.
 
 use super::Engine;
-use crate::error::{Error, SurfaceRef};
+use crate::error::{Error, Fault, SurfaceRef};
 use crate::geometry::probe_step;
 use crate::model::{Direction, Model, Transition, Watch};
 use crate::motion::{corner_side, corner_with, corner_without, Motion, CORNERS, MAX_SURFACES};
@@ -40,7 +40,7 @@ where
         motion: Motion<Md::Mode>,
         s: usize,
         side: i8,
-    ) -> Result<bool, Error> {
+    ) -> Result<bool, Fault> {
         let m = motion.base_mode();
         let (t, x) = (self.t, self.x);
         let v = motion_velocity(&mut self.probe, motion, t, &x)?;
@@ -74,7 +74,7 @@ where
         &mut self,
         motion: Motion<Md::Mode>,
         except: Option<Leave>,
-    ) -> Result<Option<Leave>, Error> {
+    ) -> Result<Option<Leave>, Fault> {
         let Motion::Intersection {
             surfaces, modes, ..
         } = motion
@@ -94,7 +94,7 @@ where
 
     /// Ends the sliding motion because exit function `k` reached zero. The caller has
     /// projected the state onto the sliding surface.
-    pub(super) fn end_sliding(&mut self, k: usize) -> Result<(), Error> {
+    pub(super) fn end_sliding(&mut self, k: usize) -> Result<(), Fault> {
         let before = self.motion;
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
@@ -173,7 +173,9 @@ where
                         let Some(leave) = leave else {
                             let reason = "no motion leaving the corner is consistent with the \
                                           fields around it";
-                            return Err(self.intersection_sliding(&surfaces[..2], reason));
+                            return Err(Fault::from(
+                                self.intersection_sliding(&surfaces[..2], reason),
+                            ));
                         };
                         return self.leave_corner([surfaces[0], surfaces[1]], &modes, leave);
                     }
@@ -240,10 +242,10 @@ where
                 // meets a fold line moves far for a small error in the state).
                 let rel = (100.0 * self.opt.rtol).max(TWO_FOLD);
                 if two_fold(&mut self.probe, surface, alpha, beta, self.t, &self.x, rel)? {
-                    return Err(Error::TwoFold {
+                    return Err(Fault::from(Error::TwoFold {
                         surface: SurfaceRef::of(self.probe.model, surface),
                         at: self.here(),
-                    });
+                    }));
                 }
                 if k == 0 {
                     (surface, alpha, alpha_side)
@@ -269,7 +271,7 @@ where
     /// `j` when the modes around it have a multilinear combination tangent to all the surfaces
     /// whose weights `λ` lie in the unit cube (within `1e-9`); it then slides on the
     /// intersection. Returns whether it does.
-    pub(super) fn enter_intersection(&mut self, j: usize, d: Direction) -> Result<bool, Error> {
+    pub(super) fn enter_intersection(&mut self, j: usize, d: Direction) -> Result<bool, Fault> {
         // The current set: its surfaces and the modes at its corners (bit i of the corner
         // index set on the positive side of surfaces[i]), and the corner of the base mode.
         let mut surfaces = [0; MAX_SURFACES];
@@ -408,7 +410,7 @@ where
         surfaces: [usize; 2],
         modes: &[Md::Mode; CORNERS],
         leave: Leave,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Fault> {
         let before = self.motion;
         let old_sides = surfaces.map(|s| self.sides[s]);
         match leave {
@@ -463,7 +465,7 @@ where
         &mut self,
         m: Md::Mode,
         j: usize,
-    ) -> Result<Option<(usize, Md::Mode)>, Error> {
+    ) -> Result<Option<(usize, Md::Mode)>, Fault> {
         if self.opt.sliding != SlidingMethod::Filippov {
             return Ok(None);
         }

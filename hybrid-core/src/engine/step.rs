@@ -4,7 +4,7 @@
 
 use super::detect::{Interior, Next};
 use super::{Engine, Watched};
-use crate::error::Error;
+use crate::error::{Error, Fault};
 use crate::geometry::{gradient, onto_guard};
 use crate::model::{Model, State, Watch};
 use crate::motion::Motion;
@@ -33,7 +33,7 @@ where
     /// The stepping loop of [`Self::run`], inlined into it so that the engine stays a local
     /// value the optimiser can keep in registers.
     #[inline(always)]
-    pub(super) fn steps_to_end(&mut self) -> Result<(), Error> {
+    pub(super) fn steps_to_end(&mut self) -> Result<(), Fault> {
         self.settle()?;
         self.refresh()?;
         self.record_step();
@@ -50,10 +50,10 @@ where
         };
         while self.t < self.t_end && self.termination == Termination::Completed {
             if self.probe.stats.steps_accepted >= self.opt.max_steps {
-                return Err(Error::StepLimit {
+                return Err(Fault::from(Error::StepLimit {
                     limit: self.opt.max_steps,
                     at: self.here(),
-                });
+                }));
             }
             if let (true, SlidingMethod::SeedBisection { step, halvings }) =
                 (self.motion.is_sliding(), self.opt.sliding)
@@ -68,10 +68,10 @@ where
             }
             let h_min = self.opt.smallest_step(self.t);
             if h_try < h_min && h_try < remaining {
-                return Err(Error::StepSizeUnderflow {
+                return Err(Fault::from(Error::StepSizeUnderflow {
                     h: h_try,
                     at: self.here(),
-                });
+                }));
             }
             let (t, x, f) = (self.t, self.x, self.f);
             let model = self.probe.model;
@@ -106,7 +106,7 @@ where
                     let end = match a.f {
                         Some((f, p)) => {
                             if let Some(e) = p.na_error(model, surface, &motion, t + h_try, &a.x) {
-                                return Err(e);
+                                return Err(Fault::from(e));
                             }
                             Some((f, Some(StageEnd::Filippov(p))))
                         }
@@ -155,7 +155,7 @@ where
                     self.probe.stats.steps_rejected += 1;
                     h = h_try * controller.reject(error);
                     if h < h_min {
-                        return Err(Error::StepSizeUnderflow { h, at: self.here() });
+                        return Err(Fault::from(Error::StepSizeUnderflow { h, at: self.here() }));
                     }
                     continue;
                 }
@@ -217,7 +217,7 @@ where
         h: f64,
         x1: State<N>,
         end: Option<(State<N>, Option<StageEnd<N>>)>,
-    ) -> Result<Next, Error> {
+    ) -> Result<Next, Fault> {
         let (f1, point) = match end {
             Some(e) => e,
             None => motion_eval(&mut self.probe, self.motion, t1, &x1)?,
@@ -356,7 +356,7 @@ where
     /// `known`, when given, is the surface value and the Filippov point already evaluated at the
     /// current state. The Newton step converges quadratically, so a second one is taken only if
     /// the first leaves the correction above that threshold.
-    pub(super) fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Error> {
+    pub(super) fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Fault> {
         match self.motion {
             Motion::Mode(_) => Ok(false),
             Motion::Filippov {

@@ -2,7 +2,7 @@
 //! repelling), and the event log with its limit.
 
 use super::Engine;
-use crate::error::{ChainLink, Error, SurfaceRef};
+use crate::error::{ChainLink, Error, Fault, SurfaceRef};
 use crate::model::{Direction, Model, Transition};
 use crate::motion::{Motion, MAX_SURFACES};
 use crate::options::SlidingMethod;
@@ -24,7 +24,7 @@ where
     /// end: every watched surface whose sign at the current point is opposite to the side
     /// recorded for it (the surfaces slid along are not watched). Returns whether it applied
     /// any.
-    pub(super) fn cross_unlocated(&mut self) -> Result<bool, Error> {
+    pub(super) fn cross_unlocated(&mut self) -> Result<bool, Fault> {
         let mut any = false;
         for i in 0..S {
             let side = f64::from(self.sides[i]);
@@ -42,7 +42,7 @@ where
     }
 
     /// A crossing of surface `i` in direction `d` at the current point.
-    pub(super) fn cross(&mut self, i: usize, d: Direction) -> Result<(), Error> {
+    pub(super) fn cross(&mut self, i: usize, d: Direction) -> Result<(), Fault> {
         let m = self.motion.base_mode();
         let transition = self.probe.model.transition(m, i, d, self.t, &self.x);
         if let Transition::None = transition {
@@ -76,7 +76,9 @@ where
                     } else {
                         "a fourth region surface is reached"
                     };
-                    return Err(self.intersection_sliding(&surfaces[..usize::from(count)], reason));
+                    return Err(Fault::from(
+                        self.intersection_sliding(&surfaces[..usize::from(count)], reason),
+                    ));
                 }
                 _ => {}
             }
@@ -124,7 +126,7 @@ where
         m: Md::Mode,
         s: usize,
         d: Direction,
-    ) -> Result<Option<Md::Mode>, Error> {
+    ) -> Result<Option<Md::Mode>, Fault> {
         let (t, x) = (self.t, self.x);
         let f = self.probe.field(m, t, &x)?;
         let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
@@ -144,7 +146,7 @@ where
         d: Direction,
         alpha: Md::Mode,
         beta: Md::Mode,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Fault> {
         let before = self.motion;
         self.sides[i] = d.sign() as i8;
         if alpha == beta {
@@ -177,7 +179,7 @@ where
     /// On region surface `i`, mode `m` moves into its own region (direction `d`, no
     /// transition that way) while the mode across the surface moves away into its region too:
     /// a repelling surface. Logs it and takes the mode on the positive side (`h > 0`).
-    pub(super) fn repels(&mut self, i: usize, d: Direction, m: Md::Mode) -> Result<bool, Error> {
+    pub(super) fn repels(&mut self, i: usize, d: Direction, m: Md::Mode) -> Result<bool, Fault> {
         if !matches!(
             self.probe.model.transition(m, i, d, self.t, &self.x),
             Transition::None
@@ -209,7 +211,7 @@ where
         surface: usize,
         kind: EventKind,
         before: Motion<Md::Mode>,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Fault> {
         if self.motion != before || kind == EventKind::Jump {
             self.probe.stats.mode_switches += 1;
         }
@@ -222,13 +224,17 @@ where
             x: self.x,
         });
         if self.events.len() > self.opt.max_events {
-            return Err(self.event_limit(self.opt.max_events, CHAIN_WINDOW));
+            return Err(Fault::from(
+                self.event_limit(self.opt.max_events, CHAIN_WINDOW),
+            ));
         }
         if (self.t - self.instant).abs() <= self.tol.same_instant(self.t) {
             self.events_at_instant += 1;
             if self.events_at_instant > self.opt.max_events_per_instant {
                 let n = self.events_at_instant;
-                return Err(self.event_limit(self.opt.max_events_per_instant, n));
+                return Err(Fault::from(
+                    self.event_limit(self.opt.max_events_per_instant, n),
+                ));
             }
         } else {
             self.instant = self.t;

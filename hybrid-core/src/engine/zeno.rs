@@ -2,7 +2,7 @@
 //! converge to, and the contact that continues past it.
 
 use super::Engine;
-use crate::error::{Error, SurfaceRef};
+use crate::error::{Error, Fault, SurfaceRef};
 use crate::geometry::rate_change;
 use crate::model::{Direction, Model};
 use crate::motion::Motion;
@@ -64,7 +64,7 @@ where
         i: usize,
         d: Direction,
         mode: Md::Mode,
-    ) -> Result<(), Error> {
+    ) -> Result<(), Fault> {
         let last = self.zeno[i];
         let dt = self.t - last.t;
         let shrinking = if dt < last.dt { last.shrinking + 1 } else { 0 };
@@ -109,10 +109,10 @@ where
         match self.probe.model.at_zeno(mode, i, tz, &self.x) {
             Some((m2, x2)) => {
                 if !x2.iter().all(|v| v.is_finite()) {
-                    return Err(Error::NonFiniteReset {
+                    return Err(Fault::from(Error::NonFiniteReset {
                         surface: SurfaceRef::of(self.probe.model, i),
                         at: self.here(),
-                    });
+                    }));
                 }
                 self.t = tz.min(self.t_end);
                 self.x = x2;
@@ -156,7 +156,7 @@ where
         d: Direction,
         mode: Md::Mode,
         tz: f64,
-    ) -> Result<bool, Error> {
+    ) -> Result<bool, Fault> {
         let (t, x) = (self.t, self.x);
         let contact = Motion::Constrained {
             surface: i,

@@ -19,7 +19,7 @@
 //! `direction · r_f` (first order) or `direction · D_f r` (second order) watches: its zero is
 //! where the contact force vanishes (lift-off).
 
-use crate::error::Error;
+use crate::error::{Error, Fault};
 use crate::eval::{at, Probe};
 use crate::geometry::{impact_direction, rate_change, rate_derivative};
 use crate::model::{Direction, Model, State};
@@ -51,7 +51,7 @@ pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     f: &State<N>,
-) -> Result<ContactPoint<N>, Error>
+) -> Result<ContactPoint<N>, Fault>
 where
     Md: Model<N, S>,
 {
@@ -82,7 +82,7 @@ where
             push,
         })
     } else {
-        Err(no_direction())
+        Err(Fault::from(no_direction()))
     }
 }
 
@@ -106,7 +106,7 @@ pub(crate) fn contact_eval<Md, const N: usize, const S: usize>(
     order: u8,
     t: f64,
     x: &State<N>,
-) -> Result<(State<N>, Exits), Error>
+) -> Result<(State<N>, Exits), Fault>
 where
     Md: Model<N, S>,
 {
@@ -135,7 +135,7 @@ where
     /// The contact's exit values, for the end of the step.
     type Extra = Exits;
 
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Fault> {
         let (s, m, d, o) = (self.surface, self.mode, self.direction, self.order);
         contact_eval(self.probe, s, m, d, o, t, x)
     }

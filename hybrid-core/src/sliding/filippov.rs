@@ -9,7 +9,7 @@
 //! while both fields push into the surface; `r` reaches 1 where `fαn = 0` (α becomes tangent
 //! and the motion continues in α) and 0 where `fβn = 0` (it continues in β).
 
-use crate::error::{Error, SurfaceRef};
+use crate::error::{Error, Fault, SurfaceRef};
 use crate::eval::{all_finite, at, non_finite_surface, Probe};
 use crate::geometry::gradient;
 use crate::model::{Model, State};
@@ -41,7 +41,7 @@ pub(crate) fn filippov_stage<Md, const N: usize, const S: usize>(
     alpha_side: i8,
     t: f64,
     x: &State<N>,
-) -> Result<(State<N>, FilippovEnd<N>), Error>
+) -> Result<(State<N>, FilippovEnd<N>), Fault>
 where
     Md: Model<N, S>,
 {
@@ -57,9 +57,9 @@ where
         };
         Ok((v, end))
     } else {
-        Err(filippov_error(
+        Err(Fault::from(filippov_error(
             probe, surface, alpha, beta, alpha_side, t, x,
-        ))
+        )))
     }
 }
 
@@ -73,7 +73,7 @@ pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     alpha_side: i8,
     t: f64,
     x: &State<N>,
-) -> Result<(State<N>, FilippovEnd<N>), Error>
+) -> Result<(State<N>, FilippovEnd<N>), Fault>
 where
     Md: Model<N, S>,
 {
@@ -86,7 +86,7 @@ where
     };
     match end.na_error(probe.model, surface, &motion, t, x) {
         None => Ok((v, end)),
-        Some(e) => Err(e),
+        Some(e) => Err(Fault::from(e)),
     }
 }
 
@@ -164,7 +164,7 @@ pub(crate) fn two_fold<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     rel: f64,
-) -> Result<bool, Error>
+) -> Result<bool, Fault>
 where
     Md: Model<N, S>,
 {
@@ -203,7 +203,7 @@ where
     type Extra = FilippovEnd<N>;
 
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, FilippovEnd<N>), Error> {
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, FilippovEnd<N>), Fault> {
         filippov_stage(
             self.probe,
             self.surface,

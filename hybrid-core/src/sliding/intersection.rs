@@ -34,7 +34,7 @@
 //! loop keeps steps that approach a fold inside the region where the velocity is smooth
 //! ([`fold_step`]).
 
-use crate::error::{At, Error, SurfaceRef};
+use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::eval::{at, Probe};
 use crate::model::{Model, State};
 use crate::motion::Motion;
@@ -462,7 +462,7 @@ pub(crate) fn corner_point<Md, const N: usize, const S: usize>(
     modes: &[Md::Mode],
     t: f64,
     x: &State<N>,
-) -> Result<Corner<N>, Error>
+) -> Result<Corner<N>, Fault>
 where
     Md: Model<N, S>,
 {
@@ -473,15 +473,15 @@ where
     for (c, &mode) in modes.iter().enumerate().take(1 << k) {
         f[c] = probe.model.field(mode, t, x);
         if !f[c].iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFiniteField(here(mode)));
+            return Err(Fault::from(Error::NonFiniteField(here(mode))));
         }
         for (j, &surface) in surfaces.iter().enumerate() {
             n[j][c] = probe.model.surface_rate(surface, t, x, &f[c]);
             if !n[j][c].is_finite() {
-                return Err(Error::NonFiniteSurface {
+                return Err(Fault::from(Error::NonFiniteSurface {
                     surface: SurfaceRef::of(probe.model, surface),
                     at: here(mode),
-                });
+                }));
             }
         }
     }
@@ -499,7 +499,7 @@ pub(crate) fn intersection_point<Md, const N: usize, const S: usize>(
     modes: &[Md::Mode; CORNERS],
     t: f64,
     x: &State<N>,
-) -> Result<Corner<N>, Error>
+) -> Result<Corner<N>, Fault>
 where
     Md: Model<N, S>,
 {
@@ -525,7 +525,7 @@ where
 {
     type Extra = Exits;
 
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Error> {
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Fault> {
         let (surfaces, modes) = (&self.surfaces, &self.modes);
         intersection_eval(self.probe, surfaces, self.count, modes, self.branch, t, x)
     }
@@ -547,7 +547,7 @@ pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
     branch: u8,
     t: f64,
     x: &State<N>,
-) -> Result<(State<N>, Exits), Error>
+) -> Result<(State<N>, Exits), Fault>
 where
     Md: Model<N, S>,
 {
@@ -562,7 +562,12 @@ where
             entered: 0,
             branch,
         };
-        Err(Error::NonFiniteField(at(probe.model, t, &motion, x)))
+        Err(Fault::from(Error::NonFiniteField(at(
+            probe.model,
+            t,
+            &motion,
+            x,
+        ))))
     }
 }
 

@@ -10,7 +10,7 @@ pub(crate) mod intersection;
 use self::constrained::{contact_eval, contact_exits};
 use self::filippov::{filippov_eval, filippov_exits, FilippovEnd};
 use self::intersection::intersection_eval;
-use crate::error::Error;
+use crate::error::Fault;
 use crate::eval::Probe;
 use crate::geometry::rate_change;
 use crate::model::{Model, State};
@@ -35,7 +35,7 @@ pub(crate) fn motion_eval<Md, const N: usize, const S: usize>(
     motion: Motion<Md::Mode>,
     t: f64,
     x: &State<N>,
-) -> Result<(State<N>, Option<StageEnd<N>>), Error>
+) -> Result<(State<N>, Option<StageEnd<N>>), Fault>
 where
     Md: Model<N, S>,
 {
@@ -78,7 +78,7 @@ pub(crate) fn motion_velocity<Md, const N: usize, const S: usize>(
     motion: Motion<Md::Mode>,
     t: f64,
     x: &State<N>,
-) -> Result<State<N>, Error>
+) -> Result<State<N>, Fault>
 where
     Md: Model<N, S>,
 {
@@ -110,7 +110,7 @@ pub(crate) fn exits_at<Md, const N: usize, const S: usize>(
     t: f64,
     x: &State<N>,
     point: Option<&StageEnd<N>>,
-) -> Result<Exits, Error>
+) -> Result<Exits, Fault>
 where
     Md: Model<N, S>,
 {
@@ -130,7 +130,7 @@ pub(crate) fn exit_values<Md, const N: usize, const S: usize>(
     motion: Motion<Md::Mode>,
     t: f64,
     x: &State<N>,
-) -> Result<Exits, Error>
+) -> Result<Exits, Fault>
 where
     Md: Model<N, S>,
 {

@@ -2,7 +2,7 @@
 //! `dopri5`, which the driver applies to the scaled error of each attempt.
 
 use super::scaled_norm;
-use crate::error::Error;
+use crate::error::Fault;
 use crate::model::State;
 use crate::options::Options;
 
@@ -61,8 +61,8 @@ pub(crate) fn initial_step<const N: usize>(
     opt: &Options,
     order: u32,
     dof: usize,
-    mut velocity: impl FnMut(f64, &State<N>) -> Result<State<N>, Error>,
-) -> Result<f64, Error> {
+    mut velocity: impl FnMut(f64, &State<N>) -> Result<State<N>, Fault>,
+) -> Result<f64, Fault> {
     let (atol, rtol) = (opt.atol, opt.rtol);
     let zero = State::<N>::zeros();
     let d0 = scaled_norm(x, x, &zero, atol, rtol, dof);

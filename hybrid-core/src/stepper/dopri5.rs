@@ -5,7 +5,7 @@
 //! one gives the error estimate `e = h Σ eᵢ kᵢ`.
 
 use super::{scaled_norm, Attempt, Rhs, Stepper};
-use crate::error::Error;
+use crate::error::Fault;
 use crate::model::State;
 
 const C2: f64 = 1.0 / 5.0;
@@ -81,7 +81,7 @@ impl<const N: usize> Stepper<N> for DormandPrince<N> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N, F::Extra>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Fault>
     where
         F: Rhs<N>,
     {

@@ -1,7 +1,7 @@
 //! Forward Euler, `x₁ = x₀ + h f(t₀, x₀)`, with linear dense output.
 
 use super::{Attempt, Rhs, Stepper};
-use crate::error::Error;
+use crate::error::Fault;
 use crate::model::State;
 
 /// Forward Euler (order 1, no error estimate).
@@ -43,7 +43,7 @@ impl<const N: usize> Stepper<N> for Euler<N> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N, F::Extra>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Fault>
     where
         F: Rhs<N>,
     {

@@ -13,11 +13,11 @@ pub use dopri5::DormandPrince;
 pub use euler::Euler;
 pub use rk4::Rk4;
 
-use crate::error::Error;
+use crate::error::Fault;
 use crate::model::State;
 
 /// The right-hand side `x' = f(t, x)` a stepper evaluates at its stages: any closure
-/// `FnMut(t, &x) -> Result<f', Error>`, or a type of the driver's whose `eval` is inlined into
+/// `FnMut(t, &x) -> Result<f', Fault>`, or a type of the driver's whose `eval` is inlined into
 /// every stage (a closure's body is a function of its own, which the compiler may keep out of
 /// line when the stepper calls it several times) and which leaves something beside the
 /// derivative for the end of the step ([`Rhs::Extra`]).
@@ -28,7 +28,7 @@ pub trait Rhs<const N: usize> {
     type Extra: Copy;
 
     /// `f(t, x)` with its extra value, or the error that stops the step.
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Self::Extra), Error>;
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Self::Extra), Fault>;
 
     /// The degrees of freedom of the motion `f` describes, over which an adaptive stepper takes
     /// the RMS of its error estimate: `N` (the default) for a field on the whole state space,
@@ -42,12 +42,12 @@ pub trait Rhs<const N: usize> {
 
 impl<F, const N: usize> Rhs<N> for F
 where
-    F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
+    F: FnMut(f64, &State<N>) -> Result<State<N>, Fault>,
 {
     type Extra = ();
 
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, ()), Error> {
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, ()), Fault> {
         Ok((self(t, x)?, ()))
     }
 }
@@ -81,7 +81,7 @@ pub trait Stepper<const N: usize> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N, F::Extra>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Fault>
     where
         F: Rhs<N>;
 

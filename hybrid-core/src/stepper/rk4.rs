@@ -6,7 +6,7 @@
 //! first stage of the next step).
 
 use super::{Attempt, Rhs, Stepper};
-use crate::error::Error;
+use crate::error::Fault;
 use crate::model::State;
 
 /// Classic RK4 (order 4, no error estimate).
@@ -54,7 +54,7 @@ impl<const N: usize> Stepper<N> for Rk4<N> {
         x: &State<N>,
         f0: &State<N>,
         h: f64,
-    ) -> Result<Attempt<N, F::Extra>, Error>
+    ) -> Result<Attempt<N, F::Extra>, Fault>
     where
         F: Rhs<N>,
     {
