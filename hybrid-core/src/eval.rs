@@ -1,7 +1,9 @@
-//! Evaluating the model, counted and checked: the [`Probe`] that every part of the engine
-//! evaluates fields, switching functions, rates and resets through. It owns the run's
-//! [`Stats`] counters, and turns a non-finite value into the typed error that names the time,
-//! the motion and the state.
+//! Evaluating the model: the [`Probe`] holds the model and the run's [`Stats`], and every
+//! part of the engine evaluates the model through it. Its methods evaluate one thing the
+//! model defines, count it, and turn a non-finite value into the typed error that names the
+//! time, the motion and the state; the fused evaluations of the sliding stages and the
+//! differences of [`crate::geometry`] call `probe.model` directly, count what they evaluate
+//! in `probe.stats`, and check the values they combine.
 
 use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::model::{Direction, FilippovPoint, Model, State, Transition};
@@ -9,7 +11,8 @@ use crate::motion::Motion;
 use crate::trajectory::Stats;
 
 /// The model and the counts of its evaluations. Each method evaluates one thing the model
-/// defines, adds it to [`Stats`], and checks the result for finiteness.
+/// defines and adds it to [`Stats`] (a reset is not counted); all but [`Probe::filippov_point`],
+/// whose callers check the combination, check the result for finiteness.
 pub(crate) struct Probe<'a, Md, const N: usize, const S: usize> {
     /// The model simulated.
     pub model: &'a Md,

@@ -87,9 +87,12 @@ pub struct Options {
     /// located to within `τ`; crossings closer than `τ` in one step are simultaneous (the
     /// lower surface index goes first); events within `τ` of an instant's first count towards
     /// [`Self::max_events_per_instant`]; a step that would end within `τ` of `t_end` takes the
-    /// rest of the span; a state that reaches a surface within a few `τ` at its rate is on it;
-    /// and an event further than `100 τ` into a step is located again on the step retried to
-    /// end past it.
+    /// rest of the span; a state that reaches a surface within a few `τ` at its rate is on it,
+    /// and a rate that changes by more than itself over `τ` counts as zero; an event further
+    /// than `100 τ` into a step is located again on the step retried to end past it; a step
+    /// the event search cannot resolve is halved down to `10³ τ`, as steps towards a fold of
+    /// an intersection's weights are bounded down to it. (One method per job in the engine's
+    /// `engine/tolerance.rs`.)
     pub event_tol: f64,
     /// A jump keeps a sliding motion when its reset leaves the state within `surface_tol` of
     /// the sliding surface, and a region crossing within `surface_tol` of another region

@@ -155,7 +155,8 @@ fn check_not_empty(cx: &mut Ctx, def: &ModelDef) {
 
 /// Names are shared by every namespace (parameters, states and surfaces are all `let`
 /// bindings of the generated code, modes its variants): a duplicate would shadow another, and
-/// `t` (the time) and names beginning `__` (the generated code's own) are reserved.
+/// `t` (the time, except as a mode) and names beginning `__` (the generated code's own, such
+/// as the crate root `__hybrid_root` of [`crate::paths`]) are reserved.
 fn check_names(cx: &mut Ctx, def: &ModelDef) {
     let mut seen: HashMap<String, &'static str> = HashMap::new();
     let all = def
@@ -167,7 +168,7 @@ fn check_names(cx: &mut Ctx, def: &ModelDef) {
         .chain(def.modes.iter().map(|m| (&m.name, "mode")));
     for (name, kind) in all {
         let text = name.to_string();
-        if kind != "mode" && (RESERVED.contains(&text.as_str()) || text.starts_with("__")) {
+        if (kind != "mode" && RESERVED.contains(&text.as_str())) || text.starts_with("__") {
             cx.error(
                 name.span(),
                 format!("`{text}` is reserved (`t` is the time): choose another {kind} name"),

@@ -77,6 +77,18 @@ fn a_crate_path_item_roots_every_generated_path() {
     assert!(!text.contains("hybrid::"), "{text}");
 }
 
+/// The placeholder root is a name no model can declare, not even as a mode (where it would
+/// appear in generated paths as `ModelMode::__hybrid_root`).
+#[test]
+fn names_beginning_with_two_underscores_are_reserved_for_modes_too() {
+    let src = BALL.replace("Rest", "__hybrid_root");
+    let out = expand_model(tokens(&src)).to_string();
+    assert!(
+        out.contains("compile_error") && out.contains("`__hybrid_root` is reserved"),
+        "{out}"
+    );
+}
+
 /// `filippov_point` gets one fused arm per surface and ordered pair of region modes that meet
 /// across it, and no arm for modes that cannot meet there.
 #[test]

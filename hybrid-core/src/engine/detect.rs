@@ -36,7 +36,7 @@ pub(super) enum Interior {
 /// The quartic in `θ ∈ [0, 1]` with values `g₀`, `g₁` and derivatives `s₀`, `s₁` at the ends
 /// and the value `g_m` at `θ = ½`: `p(θ) + c θ²(1 − θ)²`, `p` the cubic Hermite interpolant
 /// of the ends, `c = 16 (g_m − p(½))`.
-pub(super) struct Quartic {
+struct Quartic {
     /// The coefficients `a₀..a₄` of `q(θ) = Σ aₖ θᵏ`.
     a: [f64; 5],
     /// `g_m − p(½)`.
@@ -73,7 +73,7 @@ impl Quartic {
 
     /// `(θ, q(θ))` at the least of the minima of `q` inside `(0, 1)`: the sign changes of `q'`
     /// from negative to positive between the points `k/32`, narrowed by bisection.
-    pub(super) fn least_minimum(&self) -> Option<(f64, f64)> {
+    fn least_minimum(&self) -> Option<(f64, f64)> {
         let a = self.a;
         let slope = |t: f64| ((4.0 * a[4] * t + 3.0 * a[3]) * t + 2.0 * a[2]) * t + a[1];
         let mut best: Option<(f64, f64)> = None;
@@ -106,7 +106,7 @@ impl Quartic {
 /// `g0` at the start of a step and `g1` at its end has crossed zero by the end: it is past
 /// zero (`g1 < 0`), or it reached zero from the side (`g1 = 0 < g0`). A function that stays at
 /// zero (`g0 = g1 = 0`: a state at rest on the surface, or a flow along it) has not crossed.
-pub(super) fn crossed(g0: f64, g1: f64) -> bool {
+fn crossed(g0: f64, g1: f64) -> bool {
     g1 < 0.0 || (g1 == 0.0 && g0 > 0.0)
 }
 
@@ -116,13 +116,7 @@ where
     St: Stepper<N>,
 {
     /// Value of a watched function on the dense output at `θ` of a step from `t` of size `h`.
-    pub(super) fn watched_at(
-        &mut self,
-        w: Watched,
-        t: f64,
-        h: f64,
-        theta: f64,
-    ) -> Result<f64, Fault> {
+    fn watched_at(&mut self, w: Watched, t: f64, h: f64, theta: f64) -> Result<f64, Fault> {
         // Several watched functions are often evaluated at the same θ of a step: interpolate
         // once.
         let x = match self.dense_cache {
@@ -146,7 +140,7 @@ where
     /// (`g · side ≤ 0`; found by [`Self::interior`]), if any. Returns `θ` of the first point
     /// past the crossing.
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn locate(
+    fn locate(
         &mut self,
         w: Watched,
         h: f64,
@@ -304,7 +298,7 @@ where
     /// Checked in a mode's own flow, on guards whose exact `d²h/dt²` the model gives
     /// ([`Model::rate_derivative`]); elsewhere a difference of it would cost more than the
     /// step.
-    pub(super) fn curvature_hides(
+    fn curvature_hides(
         &mut self,
         i: usize,
         h: f64,
@@ -331,7 +325,7 @@ where
 
     /// Whether a crossing of `w` at `θ` comes before `best`: earlier by more than the event
     /// tolerance, or within it and of a lower index (surfaces by index, then exit functions).
-    pub(super) fn earlier(
+    fn earlier(
         &self,
         theta: f64,
         w: Watched,

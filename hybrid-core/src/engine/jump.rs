@@ -146,7 +146,7 @@ where
     /// the jump meant to land on it (a ball reset below its floor falls through it). Without
     /// located events (the naive simulation) such a state is the rule, and its side is left to
     /// [`Self::settle`].
-    pub(super) fn side_after_reset(
+    fn side_after_reset(
         &mut self,
         i: usize,
         d: Direction,
@@ -192,13 +192,7 @@ where
     /// then shrink by `e` each time and accumulate at once: the limit is the contact. A reset
     /// that leaves the departure alone (an identity, for instance), or one that enlarges it,
     /// lets the state leave the guard instead.
-    pub(super) fn chains(
-        &mut self,
-        mode: Md::Mode,
-        i: usize,
-        d: Direction,
-        order: u8,
-    ) -> Result<bool, Fault> {
+    fn chains(&mut self, mode: Md::Mode, i: usize, d: Direction, order: u8) -> Result<bool, Fault> {
         let (t, x) = (self.t, self.x);
         let f = self.probe.field(mode, t, &x)?;
         let delta = probe_step(&x, &f);

@@ -14,8 +14,8 @@
 //!
 //! The [`Engine`] is the run's state; its methods live in one file per job: [`step`] (the run
 //! loop, a step's attempt and its acceptance), [`detect`] (the earliest event of a step),
-//! [`transition`] (what a crossing does), [`jump`] (guarded resets), [`slide`] (projection
-//! onto and exits from sliding), [`settle`] (the motion on the surfaces the state sits on),
+//! [`transition`] (what a crossing does), [`jump`] (guarded resets), [`slide`] (entering and
+//! leaving sliding motions; the projection after a step is in [`step`]), [`settle`] (the motion on the surfaces the state sits on),
 //! [`zeno`] (accumulating jumps) and [`seed`] (the seed paper's bisection).
 
 mod detect;
@@ -202,15 +202,20 @@ where
 {
     /// The model, evaluated counted and checked.
     probe: Probe<'a, Md, N, S>,
+    /// The run's options.
     opt: &'a Options,
     /// The time tolerances, one per job.
     tol: Tolerances,
+    /// The integrator, holding the last attempted step for its dense output.
     stepper: St,
+    /// The end of the span.
     t_end: f64,
+    /// The current time and state.
     t: f64,
     x: State<N>,
     /// Velocity of the motion at `(t, x)`.
     f: State<N>,
+    /// What moves the state now.
     motion: Motion<Md::Mode>,
     /// Side (`±1`) of each surface the state is on.
     sides: [i8; S],
@@ -220,14 +225,21 @@ where
     rates: [f64; S],
     /// Exit-function values of the sliding motion at `(t, x)`.
     exits: Exits,
+    /// The accepted steps (with [`Options::save_steps`]).
     steps: Vec<Sample<Md::Mode, N>>,
+    /// The dense-output samples at [`Options::output_times`].
     outputs: Vec<Sample<Md::Mode, N>>,
+    /// Index of the next output time to emit.
     next_output: usize,
+    /// The event log.
     events: Vec<Event<Md::Mode, N>>,
+    /// The time of the current instant's first event, and how many events it has had (for
+    /// [`Options::max_events_per_instant`]).
     instant: f64,
     events_at_instant: usize,
     /// Per surface: the jumps so far (last time, interval, shrinking count, rebound rate).
     zeno: [Bounces; S],
+    /// How the run ended (a Zeno accumulation sets it before the end of the span).
     termination: Termination<Md::Mode, N>,
     /// The last dense-output point of the current step, `(θ, x)`.
     dense_cache: Option<(f64, State<N>)>,

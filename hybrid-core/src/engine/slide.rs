@@ -35,7 +35,7 @@ where
     /// surface `j` (`ψ = 0` is what `λⱼ = 0` means), and at the located exit `ψ` is the residue
     /// of the location and the projection, of either sign: there the trend decides. Where the
     /// weights end at a fold instead, `ψ` itself does.
-    pub(super) fn slide_moves_to(
+    fn slide_moves_to(
         &mut self,
         motion: Motion<Md::Mode>,
         s: usize,
@@ -70,7 +70,7 @@ where
     /// model fails at the probe point (off the trajectory).
     ///
     /// [`Corner::leave`]: crate::sliding::intersection::Corner::leave
-    pub(super) fn leave_ahead(
+    fn leave_ahead(
         &mut self,
         motion: Motion<Md::Mode>,
         except: Option<Leave>,
@@ -405,7 +405,7 @@ where
     /// changed on, at the same instant: slides that ended, then crossings, then slides that
     /// began (each in surface order); the first names the motion before, every one the motion
     /// after.
-    pub(super) fn leave_corner(
+    fn leave_corner(
         &mut self,
         surfaces: [usize; 2],
         modes: &[Md::Mode; CORNERS],
@@ -461,7 +461,7 @@ where
 
     /// The region surface other than `j` that the state, in mode `m`, is on (`|h| ≤
     /// surface_tol`), with the mode across it, if any: a corner that a crossing of `j` reaches.
-    pub(super) fn corner_surface(
+    fn corner_surface(
         &mut self,
         m: Md::Mode,
         j: usize,

@@ -200,7 +200,7 @@ where
     /// (scaled discriminant `d0` at its start), bounded by [`fold_step`] while the motion goes
     /// on: towards a fold of the weights, steps stay where the velocity is smooth.
     #[inline(never)]
-    pub(super) fn towards_fold(&self, h: f64, before: Motion<Md::Mode>, t: f64, d0: f64) -> f64 {
+    fn towards_fold(&self, h: f64, before: Motion<Md::Mode>, t: f64, d0: f64) -> f64 {
         let floor = self.tol.fold_floor(self.t);
         let (d1, dt) = (self.exits[FOLD_EXIT], self.t - t);
         match fold_step(d0, d1, dt, floor) {
@@ -211,7 +211,7 @@ where
 
     /// Handles an accepted step from `t` to `t1` with end state `x1`: finds the earliest event,
     /// cuts the step there and applies it, or moves to the end of the step.
-    pub(super) fn advance(
+    fn advance(
         &mut self,
         t1: f64,
         h: f64,

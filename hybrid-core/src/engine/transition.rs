@@ -140,7 +140,7 @@ where
 
     /// Region switch from `alpha` to `beta` across surface `i`, reached moving in `d`:
     /// crossing if `beta`'s field carries on in `d`, Filippov sliding if it pushes back.
-    pub(super) fn region(
+    fn region(
         &mut self,
         i: usize,
         d: Direction,

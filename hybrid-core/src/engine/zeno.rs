@@ -150,7 +150,7 @@ where
     /// field presses into the guard there; where it does not, the state leaves the guard at
     /// once in `mode`, moving with it. Returns `false` where the contact velocity cannot be
     /// formed (no impact direction), and the run ends at the Zeno point.
-    pub(super) fn accumulate(
+    fn accumulate(
         &mut self,
         i: usize,
         d: Direction,

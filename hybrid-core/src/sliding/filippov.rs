@@ -94,7 +94,7 @@ impl<const N: usize> FilippovEnd<N> {
     /// The error of a non-finite `fαn` (which [`filippov_stage`] leaves to the end of the
     /// step) on `surface`, naming `motion` at `(t, x)`; `None` when `fαn` is finite. An
     /// `Option` rather than a `Result` carrying the point: the caller branches on it without
-    /// the point making a round trip through memory behind the error's size.
+    /// the point making a round trip through memory.
     #[inline]
     pub(crate) fn na_error<Md, const S: usize>(
         &self,

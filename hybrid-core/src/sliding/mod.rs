@@ -86,8 +86,8 @@ where
 }
 
 /// Exit values of `motion` from `point`, the end of a stage evaluated for that motion, when it
-/// holds them (Filippov sliding, an intersection). Plain values rather than a `Result`: on the
-/// step loop's path they do not make a round trip through memory behind the error's size.
+/// holds them (Filippov sliding, an intersection, a contact). Plain values rather than a
+/// `Result`: on the step loop's path they stay in registers.
 #[inline]
 pub(crate) fn known_exits<M, const N: usize>(
     motion: Motion<M>,

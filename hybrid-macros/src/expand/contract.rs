@@ -11,13 +11,13 @@ use syn::Ident;
 
 /// The statements of a reset block, ending with `__hybrid_next`, the state after the reset.
 /// All right-hand sides see the values before the reset (assignments are simultaneous).
-pub(super) fn reset_block(n: usize, items: &[ResetItem], targets: &[Option<usize>]) -> TokenStream {
+fn reset_block(n: usize, items: &[ResetItem], targets: &[Option<usize>]) -> TokenStream {
     assignments(n, items, targets, quote! { *__x })
 }
 
 /// The statements of a block of simultaneous assignments to the components of `start`,
 /// ending with `__hybrid_next`, the vector after them.
-pub(super) fn assignments(
+fn assignments(
     n: usize,
     items: &[ResetItem],
     targets: &[Option<usize>],
@@ -80,7 +80,7 @@ pub(super) fn field_arm(
     }
 }
 
-pub(super) fn direction_test(d: Dir) -> TokenStream {
+fn direction_test(d: Dir) -> TokenStream {
     match d {
         Dir::Rising => quote! { __direction == ::__hybrid_root::Direction::Rising },
         Dir::Falling => quote! { __direction == ::__hybrid_root::Direction::Falling },

@@ -16,7 +16,7 @@ use syn::Ident;
 
 /// A mode's `let` bindings and its derivative expressions by state index, when every binding
 /// comes before the first derivative (so that all of them see all the bindings).
-pub(super) fn let_then_derivatives<'a>(
+fn let_then_derivatives<'a>(
     n: usize,
     mode: &'a CheckedMode,
 ) -> Option<(Vec<&'a Binding>, Vec<&'a syn::Expr>)> {
@@ -36,7 +36,7 @@ pub(super) fn let_then_derivatives<'a>(
 
 /// At most this many components of a sliding velocity are computed with a division each
 /// (`(fα − fβ)_k fβn / (−dn)`) rather than by one reciprocal and a product each.
-pub(super) const MAX_VELOCITY_DIVISIONS: usize = 2;
+const MAX_VELOCITY_DIVISIONS: usize = 2;
 
 /// The `filippov_velocity` arm for surface `s` between `a` (α) and `b` (β), when the two
 /// fields can be subtracted symbolically: both modes bind the same `let`s (token for token)
@@ -53,7 +53,7 @@ pub(super) const MAX_VELOCITY_DIVISIONS: usize = 2;
 /// field would not (see the body), and where `v_k (−dn)` expands to one product
 /// ([`simplify::cross`]) the component is that product over `−dn`. Along a unit normal `±e_k`
 /// the component `v_k` is `∓∂h/∂t` exactly.
-pub(super) fn velocity_arm(
+fn velocity_arm(
     def: &ModelDef,
     n: usize,
     s: usize,
@@ -240,7 +240,7 @@ pub(super) fn velocity_arm(
 /// `fα_k fβn − fβ_k fαn`) expanded as a polynomial ([`simplify::cross`]), with `fβn = ±fβ_j` and
 /// `−dn = ∓(fα − fβ)_j`. Then `v_k` is one division, as in a hand-reduced field (for constant
 /// fields, `2/(2 − x₁)`); `0.0` when the numerator cancels altogether; `None` otherwise.
-pub(super) fn cross_numerator(
+fn cross_numerator(
     exprs_b: &[&syn::Expr],
     diffs: &[Vec<simplify::Term>],
     k: usize,
