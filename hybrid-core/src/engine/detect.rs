@@ -8,19 +8,8 @@ use crate::geometry::exact_rate_derivative;
 use crate::model::{Direction, Model, State, Watch};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
 use crate::root::narrow;
-use crate::sliding::exit_values;
+use crate::sliding::{exit_values, known_exits, motion_eval, StageEnd};
 use crate::stepper::Stepper;
-
-/// What the driver does with a step once its events have been looked at.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) enum Next {
-    /// The step was taken (up to its earliest event, which was applied).
-    Done,
-    /// Retry the step with this fraction of its size, which ends just past its earliest event.
-    Retry(f64),
-    /// Reject the step: a watched function is not resolved by it ([`Interior::Unresolved`]).
-    Shrink,
-}
 
 /// What [`Engine::interior`] found of a switching function inside a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,11 +99,112 @@ fn crossed(g0: f64, g1: f64) -> bool {
     g1 < 0.0 || (g1 == 0.0 && g0 > 0.0)
 }
 
+/// The values at the end of an accepted step `[t, t₁]`, which become the run's at `t₁` when
+/// the step has no event.
+pub(super) struct StepEnd<const N: usize, const S: usize> {
+    /// The motion's velocity at the end.
+    pub f1: State<N>,
+    /// What the last stage kept of a sliding velocity there.
+    pub point: Option<StageEnd<N>>,
+    /// The switching functions there.
+    pub h1: [f64; S],
+    /// The rates of the watched ones (0 for the others).
+    pub r1: [f64; S],
+    /// The exit functions of the sliding motion.
+    pub e1: Exits,
+}
+
+/// What the search over an accepted step found ([`Engine::search`]).
+pub(super) enum Found<const N: usize, const S: usize> {
+    /// A watched function whose course inside the step the step's quartic model does not
+    /// resolve ([`Interior::Unresolved`]): the step is to be shortened.
+    Unresolved,
+    /// The values at the end of the step, and its earliest event, if any: `(θ, the watched
+    /// function, the direction of its crossing)`.
+    Searched {
+        end: StepEnd<N, S>,
+        earliest: Option<(f64, Watched, Direction)>,
+    },
+}
+
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
     Md: Model<N, S>,
     St: Stepper<N>,
 {
+    /// The search over the step just attempted, `[t, t₁]` of size `h` ending at `x₁` (with
+    /// the last stage's velocity, when the stepper has it): the values at its end, the points
+    /// inside it past a surface ([`Self::interior`]) and its earliest event. It changes nothing
+    /// of the run's state but the evaluation counts and the dense-output cache; the step loop
+    /// applies what it found ([`Self::advance`]).
+    #[inline(always)]
+    pub(super) fn search(
+        &mut self,
+        t1: f64,
+        h: f64,
+        x1: &State<N>,
+        stage_end: Option<(State<N>, Option<StageEnd<N>>)>,
+    ) -> Result<Found<N, S>, Fault> {
+        let (f1, point) = match stage_end {
+            Some(e) => e,
+            None => motion_eval(&mut self.probe, self.motion, t1, x1)?,
+        };
+        let mut h1 = [0.0; S];
+        let mut r1 = [0.0; S];
+        let mut watched = [Watch::Ignore; S];
+        for i in 0..S {
+            h1[i] = self.surface(i, t1, x1)?;
+            watched[i] = self.watch(i);
+            if watched[i] != Watch::Ignore {
+                r1[i] = self.probe.rate(self.motion.base_mode(), i, t1, x1, &f1)?;
+            }
+        }
+        let e1 = match known_exits(self.motion, point.as_ref()) {
+            Some(e) => e,
+            None => exit_values(&mut self.probe, self.motion, t1, x1)?,
+        };
+
+        // Points inside the step past a surface, before its end.
+        let mut dips = [None; S];
+        if self.opt.locate_events {
+            for i in 0..S {
+                let side = f64::from(self.sides[i]);
+                let (g0, g1) = (side * self.hs[i], side * h1[i]);
+                let (s0, s1) = (side * self.rates[i] * h, side * r1[i] * h);
+                // On the surface at the start and leaving it to its side (a rebound), a dip
+                // back past it inside the step is as possible as from the side itself.
+                if watched[i] == Watch::Ignore || g0 < 0.0 || (g0 == 0.0 && s0 <= 0.0) {
+                    continue;
+                }
+                match self.interior(i, h, side, [g0, g1, s0, s1], (t1, x1, &f1))? {
+                    Interior::Clear => {}
+                    Interior::Past(theta, g) => dips[i] = Some((theta, g)),
+                    Interior::Unresolved => {
+                        if self.stepper.adaptive() && h > self.tol.shrink_floor(self.t) {
+                            return Ok(Found::Unresolved);
+                        }
+                    }
+                }
+            }
+        }
+        // The earliest event in the step: (θ, watched function, direction of crossing).
+        let earliest = if self.may_have_event(&watched, &h1, &dips, &e1) {
+            self.earliest_event(h, &watched, &h1, &dips, &e1)?
+        } else {
+            None
+        };
+        Ok(Found::Searched {
+            end: StepEnd {
+                f1,
+                point,
+                h1,
+                r1,
+                e1,
+            },
+            earliest,
+        })
+    }
+
     /// Value of a watched function on the dense output at `θ` of a step from `t` of size `h`.
     fn watched_at(&mut self, w: Watched, t: f64, h: f64, theta: f64) -> Result<f64, Fault> {
         // Several watched functions are often evaluated at the same θ of a step: interpolate

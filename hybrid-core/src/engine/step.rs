@@ -2,11 +2,11 @@
 //! the acceptance of the step up to its earliest event, and the projection of a sliding state
 //! back onto its surfaces.
 
-use super::detect::{Interior, Next};
+use super::detect::{Found, StepEnd};
 use super::{Engine, Watched};
 use crate::error::{Error, Fault};
 use crate::geometry::{gradient, onto_guard};
-use crate::model::{Model, State, Watch};
+use crate::model::{Model, State};
 use crate::motion::Motion;
 use crate::motion::{direction_of, MAX_SURFACES};
 use crate::options::{Method, SlidingMethod};
@@ -16,7 +16,7 @@ use crate::sliding::filippov::FilippovStage;
 use crate::sliding::filippov::{filippov_eval, FilippovEnd};
 use crate::sliding::intersection::onto_surfaces;
 use crate::sliding::intersection::{fold_step, IntersectionStage, FOLD_EXIT};
-use crate::sliding::{exit_values, known_exits, motion_eval, StageEnd};
+use crate::sliding::StageEnd;
 use crate::stepper::control::Controller;
 use crate::stepper::scaled_norm;
 use crate::stepper::Stepper;
@@ -24,6 +24,17 @@ use crate::trajectory::Termination;
 
 /// A step with an event is retried ending this fraction of the step past the event.
 const RETRY_MARGIN: f64 = 1e-3;
+
+/// What the driver does with a step once its events have been looked at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Next {
+    /// The step was taken (up to its earliest event, which was applied).
+    Done,
+    /// Retry the step with this fraction of its size, which ends just past its earliest event.
+    Retry(f64),
+    /// Reject the step: a watched function is not resolved by it ([`Found::Unresolved`]).
+    Shrink,
+}
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
@@ -218,54 +229,17 @@ where
         x1: State<N>,
         end: Option<(State<N>, Option<StageEnd<N>>)>,
     ) -> Result<Next, Fault> {
-        let (f1, point) = match end {
-            Some(e) => e,
-            None => motion_eval(&mut self.probe, self.motion, t1, &x1)?,
+        let (end, earliest) = match self.search(t1, h, &x1, end)? {
+            Found::Unresolved => return Ok(Next::Shrink),
+            Found::Searched { end, earliest } => (end, earliest),
         };
-        let mut h1 = [0.0; S];
-        let mut r1 = [0.0; S];
-        let mut watched = [Watch::Ignore; S];
-        for i in 0..S {
-            h1[i] = self.surface(i, t1, &x1)?;
-            watched[i] = self.watch(i);
-            if watched[i] != Watch::Ignore {
-                r1[i] = self.probe.rate(self.motion.base_mode(), i, t1, &x1, &f1)?;
-            }
-        }
-        let e1 = match known_exits(self.motion, point.as_ref()) {
-            Some(e) => e,
-            None => exit_values(&mut self.probe, self.motion, t1, &x1)?,
-        };
-
-        // Points inside the step past a surface, before its end.
-        let mut dips = [None; S];
-        if self.opt.locate_events {
-            for i in 0..S {
-                let side = f64::from(self.sides[i]);
-                let (g0, g1) = (side * self.hs[i], side * h1[i]);
-                let (s0, s1) = (side * self.rates[i] * h, side * r1[i] * h);
-                // On the surface at the start and leaving it to its side (a rebound), a dip
-                // back past it inside the step is as possible as from the side itself.
-                if watched[i] == Watch::Ignore || g0 < 0.0 || (g0 == 0.0 && s0 <= 0.0) {
-                    continue;
-                }
-                match self.interior(i, h, side, [g0, g1, s0, s1], (t1, &x1, &f1))? {
-                    Interior::Clear => {}
-                    Interior::Past(theta, g) => dips[i] = Some((theta, g)),
-                    Interior::Unresolved => {
-                        if self.stepper.adaptive() && h > self.tol.shrink_floor(self.t) {
-                            return Ok(Next::Shrink);
-                        }
-                    }
-                }
-            }
-        }
-        // The earliest event in the step: (θ, watched function, direction of crossing).
-        let earliest = if self.may_have_event(&watched, &h1, &dips, &e1) {
-            self.earliest_event(h, &watched, &h1, &dips, &e1)?
-        } else {
-            None
-        };
+        let StepEnd {
+            f1,
+            point,
+            h1,
+            r1,
+            e1,
+        } = end;
         // An event inside an adaptive step is located on the dense output, which is a
         // 4th-order interpolant whose error peaks mid-step. Retry the step once, shortened to
         // end just past the event, where the interpolant meets the 5th-order solution: the
