@@ -1,9 +1,9 @@
 //! Typed errors of the engine. Every error that happens during a run names the time, the
 //! motion (modes by their `Debug` text, surfaces by name where the model names them) and the
-//! state; [`Failure`] carries it together with the trajectory up to it.
+//! state; [`crate::Failure`] carries it together with the trajectory up to it.
 
+use crate::event::EventKind;
 use crate::model::Model;
-use crate::trajectory::{EventKind, Trajectory};
 use core::fmt::{self, Debug, Display};
 use std::sync::Arc;
 use thiserror::Error;
@@ -312,46 +312,6 @@ impl PartialEq for CsvError {
 impl From<std::io::Error> for Error {
     fn from(e: std::io::Error) -> Self {
         Error::Csv(CsvError(Arc::new(e)))
-    }
-}
-
-/// A run that ended in an error: the error, and the trajectory up to it (steps, outputs,
-/// events and statistics so far; `last` is the last point reached — the error's own `at` may
-/// lie inside the step that failed, at a stage or after a reset — and `termination` is
-/// [`crate::Termination::Failed`]). Errors found before the run starts (options, time span,
-/// parameters, initial state) come with a trajectory that holds the initial point only.
-///
-/// `Failure` converts into its [`enum@Error`] (`?` into `Result<_, hybrid::Error>`) and is a
-/// `std::error::Error` itself.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Failure<M, const N: usize> {
-    /// What went wrong.
-    pub error: Error,
-    /// The trajectory up to the error.
-    pub trajectory: Box<Trajectory<M, N>>,
-}
-
-impl<M, const N: usize> Display for Failure<M, N> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} (after {} steps and {} events)",
-            self.error,
-            self.trajectory.stats.steps_accepted,
-            self.trajectory.events.len()
-        )
-    }
-}
-
-impl<M: Debug, const N: usize> std::error::Error for Failure<M, N> {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        Some(&self.error)
-    }
-}
-
-impl<M, const N: usize> From<Failure<M, N>> for Error {
-    fn from(failure: Failure<M, N>) -> Self {
-        failure.error
     }
 }
 

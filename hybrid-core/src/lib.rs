@@ -42,6 +42,7 @@
 mod engine;
 mod error;
 mod eval;
+mod event;
 mod geometry;
 mod model;
 mod motion;
@@ -52,11 +53,12 @@ mod stepper;
 mod trajectory;
 
 pub use engine::simulate;
-pub use error::{At, ChainLink, CsvError, Error, Failure, SurfaceRef};
+pub use error::{At, ChainLink, CsvError, Error, SurfaceRef};
+pub use event::{Event, EventKind};
 pub use model::{
     rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
 };
 pub use motion::{Motion, NamedMotion};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
-pub use trajectory::{Event, EventKind, Sample, Stats, Termination, Trajectory};
+pub use trajectory::{Failure, Sample, Stats, Termination, Trajectory};

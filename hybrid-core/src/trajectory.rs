@@ -1,6 +1,8 @@
-//! Simulation output: samples, the event log, statistics, and CSV export.
+//! Simulation output: samples, the trajectory with its event log and statistics, CSV export,
+//! and the [`Failure`] of a run that ended in an error.
 
 use crate::error::Error;
+use crate::event::{Event, EventKind};
 use crate::model::State;
 use crate::motion::Motion;
 use core::fmt::{self, Debug, Display};
@@ -15,54 +17,6 @@ pub struct Sample<M, const N: usize> {
     pub x: State<N>,
     /// Active motion.
     pub motion: Motion<M>,
-}
-
-/// Kind of an event in the log.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum EventKind {
-    /// A region surface crossed transversally: the mode changed, the state is continuous.
-    Crossing,
-    /// A guarded jump: the state was reset.
-    Jump,
-    /// Sliding along a surface started (Filippov, or constrained after a jump).
-    SlidingStart,
-    /// Sliding ended at a tangency (`r` reached 0 or 1, or the guard stopped being pressed).
-    SlidingEnd,
-    /// Both fields push away from the surface; the engine chose the mode on the positive side.
-    Repelling,
-    /// Events accumulated (Zeno); the time is the estimated accumulation time.
-    Zeno,
-}
-
-impl Display for EventKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            EventKind::Crossing => "crossing",
-            EventKind::Jump => "jump",
-            EventKind::SlidingStart => "sliding start",
-            EventKind::SlidingEnd => "sliding end",
-            EventKind::Repelling => "repelling",
-            EventKind::Zeno => "zeno",
-        })
-    }
-}
-
-/// One entry of the event log.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event<M, const N: usize> {
-    /// Time of the event.
-    pub t: f64,
-    /// Surface involved.
-    pub surface: usize,
-    /// What happened.
-    pub kind: EventKind,
-    /// Motion before.
-    pub before: Motion<M>,
-    /// Motion after.
-    pub after: Motion<M>,
-    /// State after the event.
-    pub x: State<N>,
 }
 
 /// Counters of a run.
@@ -179,5 +133,45 @@ impl<M: Copy + Debug, const N: usize> Trajectory<M, N> {
     /// Events of one kind.
     pub fn events_of(&self, kind: EventKind) -> impl Iterator<Item = &Event<M, N>> {
         self.events.iter().filter(move |e| e.kind == kind)
+    }
+}
+
+/// A run that ended in an error: the error, and the trajectory up to it (steps, outputs,
+/// events and statistics so far; `last` is the last point reached — the error's own `at` may
+/// lie inside the step that failed, at a stage or after a reset — and `termination` is
+/// [`crate::Termination::Failed`]). Errors found before the run starts (options, time span,
+/// parameters, initial state) come with a trajectory that holds the initial point only.
+///
+/// `Failure` converts into its [`enum@Error`] (`?` into `Result<_, hybrid::Error>`) and is a
+/// `std::error::Error` itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Failure<M, const N: usize> {
+    /// What went wrong.
+    pub error: Error,
+    /// The trajectory up to the error.
+    pub trajectory: Box<Trajectory<M, N>>,
+}
+
+impl<M, const N: usize> Display for Failure<M, N> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} (after {} steps and {} events)",
+            self.error,
+            self.trajectory.stats.steps_accepted,
+            self.trajectory.events.len()
+        )
+    }
+}
+
+impl<M: Debug, const N: usize> std::error::Error for Failure<M, N> {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.error)
+    }
+}
+
+impl<M, const N: usize> From<Failure<M, N>> for Error {
+    fn from(failure: Failure<M, N>) -> Self {
+        failure.error
     }
 }

@@ -5,13 +5,13 @@ use super::settle::on_surface;
 use super::Engine;
 use crate::error::{Error, Fault, SurfaceRef};
 use crate::eval::at;
+use crate::event::EventKind;
 use crate::geometry::{curvature, flow, onto_guard, probe_step};
 use crate::model::{Direction, Model, State, Transition};
 use crate::motion::Motion;
 use crate::options::SlidingMethod;
 use crate::sliding::exit_values;
 use crate::stepper::{scaled_norm, Stepper};
-use crate::trajectory::EventKind;
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where

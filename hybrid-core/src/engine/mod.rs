@@ -30,8 +30,9 @@ mod zeno;
 
 use self::tolerance::Tolerances;
 use self::zeno::Bounces;
-use crate::error::{Error, Failure, Fault, SurfaceRef};
+use crate::error::{Error, Fault, SurfaceRef};
 use crate::eval::{at, Probe};
+use crate::event::Event;
 use crate::geometry::onto_guard;
 use crate::model::{Model, State, Watch};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
@@ -39,7 +40,7 @@ use crate::options::{Method, Options};
 use crate::sliding::{exits_at, motion_eval, motion_velocity};
 use crate::stepper::control;
 use crate::stepper::{DormandPrince, Euler, Rk4, Stepper};
-use crate::trajectory::{Event, Sample, Stats, Termination, Trajectory};
+use crate::trajectory::{Failure, Sample, Stats, Termination, Trajectory};
 
 /// Simulates `model` from mode `mode` and state `x0` at `t0` until `t_end`.
 ///

@@ -3,6 +3,7 @@
 
 use super::Engine;
 use crate::error::{Error, Fault, SurfaceRef};
+use crate::event::EventKind;
 use crate::geometry::probe_step;
 use crate::model::{Direction, Model, Transition, Watch};
 use crate::motion::{corner_side, corner_with, corner_without, Motion, CORNERS, MAX_SURFACES};
@@ -11,7 +12,6 @@ use crate::sliding::filippov::{two_fold, TWO_FOLD};
 use crate::sliding::intersection::{corner_point, interior, intersection_point, Leave, FOLD_EXIT};
 use crate::sliding::motion_velocity;
 use crate::stepper::Stepper;
-use crate::trajectory::EventKind;
 
 /// How near its bound (0 or 1) a weight `λⱼ` of sliding on an intersection must be at the
 /// located end of the sliding for the end to count as reaching that face of the square rather

@@ -3,11 +3,11 @@
 
 use super::Engine;
 use crate::error::{ChainLink, Error, Fault, SurfaceRef};
+use crate::event::{Event, EventKind};
 use crate::model::{Direction, Model, Transition};
 use crate::motion::{Motion, MAX_SURFACES};
 use crate::options::SlidingMethod;
 use crate::stepper::Stepper;
-use crate::trajectory::{Event, EventKind};
 
 /// How many of the last events [`Error::EventLimit`] looks at when the total limit is reached.
 pub(super) const CHAIN_WINDOW: usize = 32;

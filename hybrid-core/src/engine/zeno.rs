@@ -3,6 +3,7 @@
 
 use super::Engine;
 use crate::error::{Error, Fault, SurfaceRef};
+use crate::event::EventKind;
 use crate::geometry::rate_change;
 use crate::model::{Direction, Model};
 use crate::motion::Motion;
@@ -10,7 +11,7 @@ use crate::options::SlidingMethod;
 use crate::sliding::constrained::contact_velocity;
 use crate::sliding::exit_values;
 use crate::stepper::Stepper;
-use crate::trajectory::{EventKind, Termination};
+use crate::trajectory::Termination;
 
 /// The jumps on one guard so far, for Zeno detection ([`Engine::check_zeno`]).
 #[derive(Clone, Copy, Debug)]
