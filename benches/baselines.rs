@@ -43,14 +43,12 @@ fn measure(m: &Evaporator, r: &Reference, opts: &Options) -> (f64, Stats, f64) {
 }
 
 fn fixed(method: Method, sliding: SlidingMethod) -> Options {
-    Options {
-        method,
-        sliding,
-        locate_events: sliding != SlidingMethod::Off,
-        save_steps: false,
-        max_steps: usize::MAX,
-        ..Options::default()
-    }
+    Options::default()
+        .method(method)
+        .sliding(sliding)
+        .locate_events(sliding != SlidingMethod::Off)
+        .save_steps(false)
+        .max_steps(usize::MAX)
 }
 
 fn euler(step: f64) -> Options {
@@ -62,11 +60,9 @@ fn rk4(step: f64) -> Options {
 }
 
 fn seed(step: f64) -> Options {
-    Options {
-        save_steps: false,
-        max_steps: usize::MAX,
-        ..Options::seed_algorithm(step, 30)
-    }
+    Options::seed_algorithm(step, 30)
+        .save_steps(false)
+        .max_steps(usize::MAX)
 }
 
 /// The largest step `0.025/2ᵏ` whose error is at most `target`.
@@ -93,12 +89,7 @@ fn bench(c: &mut Criterion) {
     let r = Reference::new(&m);
     let x0 = Evaporator::state(0.0, 0.0);
     let (rtol, atol) = if full { (1e-4, 1e-6) } else { (1e-2, 1e-3) };
-    let engine = Options {
-        rtol,
-        atol,
-        save_steps: false,
-        ..Options::default()
-    };
+    let engine = Options::default().rtol(rtol).atol(atol).save_steps(false);
     let (target, stats, _) = measure(&m, &r, &engine);
     println!(
         "engine: error {target:.2e}, {} evaluations, {} steps",
@@ -117,14 +108,12 @@ fn bench(c: &mut Criterion) {
         );
         configs.push((format!("{name} (T = {step:.2e})"), make(step)));
     }
-    let restarts = Options {
-        rtol,
-        atol,
-        sliding: SlidingMethod::Off,
-        max_events: 20_000,
-        save_steps: false,
-        ..Options::default()
-    };
+    let restarts = Options::default()
+        .rtol(rtol)
+        .atol(atol)
+        .sliding(SlidingMethod::Off)
+        .max_events(20_000)
+        .save_steps(false);
     let (_, _, reached) = measure(&m, &r, &restarts);
     println!("Dormand-Prince with restarts: stalled at t = {reached:.6} of {T_END}");
     configs.push(("Dormand-Prince, restarts, no sliding".into(), restarts));

@@ -14,10 +14,7 @@ use std::hint::black_box;
 const T_END: f64 = 200.0;
 
 fn options() -> Options {
-    Options {
-        save_steps: false,
-        ..Options::default()
-    }
+    Options::default().save_steps(false)
 }
 
 fn bench(c: &mut Criterion) {

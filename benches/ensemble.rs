@@ -39,10 +39,7 @@ fn run(m: &Evaporator, opts: &Options) -> f64 {
 fn bench(c: &mut Criterion) {
     let full = std::env::args().any(|a| a == "--bench");
     let models = sweep(if full { 45 } else { 7 }); // 2 025 or 49 runs
-    let opts = Options {
-        save_steps: false,
-        ..Options::default()
-    };
+    let opts = Options::default().save_steps(false);
     let seq: Vec<f64> = models.iter().map(|m| run(m, &opts)).collect();
     let par: Vec<f64> = models.par_iter().map(|m| run(m, &opts)).collect();
     assert!(seq.iter().all(|v| v.is_finite()));

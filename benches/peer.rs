@@ -20,10 +20,7 @@ fn report(name: &str, stats: &Stats) {
 }
 
 fn bench(c: &mut Criterion) {
-    let opts = Options {
-        save_steps: false,
-        ..Options::default()
-    };
+    let opts = Options::default().save_steps(false);
     let sliding = Evaporator::default();
     let crossing = Evaporator {
         lth: 0.08,

@@ -122,10 +122,7 @@ hybrid::model! {
 }
 
 fn options() -> Options {
-    Options {
-        save_steps: false,
-        ..Options::default()
-    }
+    Options::default().save_steps(false)
 }
 
 fn sawtooth<const K: usize>(

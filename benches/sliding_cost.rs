@@ -96,10 +96,7 @@ hybrid::model! {
 }
 
 fn options() -> Options {
-    Options {
-        save_steps: false,
-        ..Options::default()
-    }
+    Options::default().save_steps(false)
 }
 
 fn bench(c: &mut Criterion) {

@@ -21,10 +21,7 @@ use models::filippov2d::{
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let opts = Options {
-        save_steps: false,
-        ..Options::default()
-    };
+    let opts = Options::default().save_steps(false);
     let mut args = std::env::args().skip(1);
     let runs: usize = match args.next() {
         Some(a) => a.parse()?,

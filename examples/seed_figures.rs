@@ -100,10 +100,7 @@ fn three_ways<Md: hybrid::Model<2, 1>>(
     engine: &str,
     exact: &dyn Fn(f64) -> [f64; 2],
 ) -> Res<Vec<Run>> {
-    let dense = Options {
-        output_times: grid(t_end, 3000),
-        ..Options::default()
-    };
+    let dense = Options::default().output_times(grid(t_end, 3000));
     Ok(vec![
         run(
             &format!("forward Euler, T = {step} (naive)"),
@@ -391,10 +388,7 @@ fn evaporator_settling(dir: &Path) -> Res<()> {
             EvaporatorMode::Closed,
             x0,
             t_end,
-            &Options {
-                output_times: grid(t_end, 1500),
-                ..Options::default()
-            },
+            &Options::default().output_times(grid(t_end, 1500)),
             exact,
         )?,
     ];
@@ -576,10 +570,7 @@ fn ball(dir: &Path) -> Res<()> {
                 BallMode::Flight,
                 x0,
                 t_end,
-                &Options {
-                    output_times: grid(t_end, 3000),
-                    ..Options::default()
-                },
+                &Options::default().output_times(grid(t_end, 3000)),
                 exact,
             )?,
         ];

@@ -38,10 +38,7 @@ fn main() -> Res<()> {
     let m = TwoContacts::default();
     let t_end = 30.0;
     let x0 = TwoContacts::state(0.0, 0.0, 0.0, 0.0);
-    let engine_opts = Options {
-        output_times: (0..=3000).map(|k| f64::from(k) * 0.01).collect(),
-        ..Options::default()
-    };
+    let engine_opts = Options::default().output_times((0..=3000).map(|k| f64::from(k) * 0.01));
     let start = TwoContactsMode::BehindBehind;
     let engine = simulate(&m, start, 0.0, x0, t_end, &engine_opts)?;
     let euler = simulate(&m, start, 0.0, x0, t_end, &Options::naive_euler(0.01))?;

@@ -92,11 +92,7 @@ hybrid::model! {
 }
 
 fn tight() -> Options {
-    Options {
-        rtol: 1e-10,
-        atol: 1e-12,
-        ..Options::default()
-    }
+    Options::default().rtol(1e-10).atol(1e-12)
 }
 
 /// At rest on the floor in the flight mode, without a `zeno` clause: the free fall presses
@@ -361,10 +357,7 @@ proptest! {
         let f = Follower { a, w, e, ..Follower::default() };
         // Free flights are parabolas, whose steps have no error to limit them: the cam can
         // oscillate several times inside one, and its curvature at the ends decides.
-        let opts = Options {
-            output_times: (0..=300).map(|k| f64::from(k) * 0.01).collect(),
-            ..Options::default()
-        };
+        let opts = Options::default().output_times((0..=300).map(|k| f64::from(k) * 0.01));
         let traj = simulate(&f, FollowerMode::Free, 0.0, State::<2>::new(lift, v0), 3.0, &opts);
         let traj = match traj {
             Ok(t) => t,

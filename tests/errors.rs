@@ -130,128 +130,41 @@ fn non_finite_parameter_is_named() {
 #[test]
 fn invalid_options_are_rejected_by_name() {
     let cases: Vec<(Options, &str)> = vec![
+        (Options::default().rtol(0.0), "rtol"),
+        (Options::default().rtol(1e-16), "rtol"),
+        (Options::default().rtol(f64::NAN), "rtol"),
+        (Options::default().atol(-1.0), "atol"),
+        (Options::default().h_init(0.0), "h_init"),
+        (Options::default().h_max(-1.0), "h_max"),
+        (Options::default().h_min_relative(0.5), "h_min_relative"),
         (
-            Options {
-                rtol: 0.0,
-                ..Options::default()
-            },
-            "rtol",
-        ),
-        (
-            Options {
-                rtol: 1e-16,
-                ..Options::default()
-            },
-            "rtol",
-        ),
-        (
-            Options {
-                rtol: f64::NAN,
-                ..Options::default()
-            },
-            "rtol",
-        ),
-        (
-            Options {
-                atol: -1.0,
-                ..Options::default()
-            },
-            "atol",
-        ),
-        (
-            Options {
-                h_init: Some(0.0),
-                ..Options::default()
-            },
-            "h_init",
-        ),
-        (
-            Options {
-                h_max: -1.0,
-                ..Options::default()
-            },
-            "h_max",
-        ),
-        (
-            Options {
-                h_min_relative: 0.5,
-                ..Options::default()
-            },
-            "h_min_relative",
-        ),
-        (
-            Options {
-                method: Method::Euler { step: 0.0 },
-                ..Options::default()
-            },
+            Options::default().method(Method::Euler { step: 0.0 }),
             "method.step",
         ),
         (
-            Options {
-                method: Method::Rk4 { step: f64::NAN },
-                ..Options::default()
-            },
+            Options::default().method(Method::Rk4 { step: f64::NAN }),
             "method.step",
         ),
         (
-            Options {
-                sliding: SlidingMethod::SeedBisection {
-                    step: 0.1,
-                    halvings: 0,
-                },
-                ..Options::default()
-            },
+            Options::default().sliding(SlidingMethod::SeedBisection {
+                step: 0.1,
+                halvings: 0,
+            }),
             "sliding.halvings",
         ),
+        (Options::default().event_tol(0.0), "event_tol"),
+        (Options::default().surface_tol(-1.0), "surface_tol"),
+        (Options::default().zeno_interval(0.0), "zeno_interval"),
         (
-            Options {
-                event_tol: 0.0,
-                ..Options::default()
-            },
-            "event_tol",
-        ),
-        (
-            Options {
-                surface_tol: -1.0,
-                ..Options::default()
-            },
-            "surface_tol",
-        ),
-        (
-            Options {
-                zeno_interval: 0.0,
-                ..Options::default()
-            },
-            "zeno_interval",
-        ),
-        (
-            Options {
-                double_crossing_samples: 1,
-                ..Options::default()
-            },
+            Options::default().double_crossing_samples(1),
             "double_crossing_samples",
         ),
+        (Options::default().max_steps(0), "max_steps"),
         (
-            Options {
-                max_steps: 0,
-                ..Options::default()
-            },
-            "max_steps",
-        ),
-        (
-            Options {
-                output_times: vec![0.5, 0.2],
-                ..Options::default()
-            },
+            Options::default().output_times(vec![0.5, 0.2]),
             "output_times",
         ),
-        (
-            Options {
-                output_times: vec![2.0],
-                ..Options::default()
-            },
-            "output_times",
-        ),
+        (Options::default().output_times(vec![2.0]), "output_times"),
     ];
     for (opts, name) in cases {
         let err = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 1.0, &opts)
@@ -357,10 +270,7 @@ fn non_finite_reset() {
 fn step_size_underflow_at_a_blow_up() {
     // x' = x² from 1 blows up at t = 1.
     let m = probe(|_, x| x * x, no_surface, |x| x);
-    let opts = Options {
-        h_min_relative: 1e-10,
-        ..Options::default()
-    };
+    let opts = Options::default().h_min_relative(1e-10);
     let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &opts)
         .unwrap_err()
         .error;
@@ -376,19 +286,13 @@ fn step_size_underflow_at_a_blow_up() {
 
 #[test]
 fn step_and_event_limits() {
-    let opts = Options {
-        max_steps: 5,
-        ..Options::default()
-    };
+    let opts = Options::default().max_steps(5);
     let err = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 100.0, &opts)
         .unwrap_err()
         .error;
     assert!(matches!(err, Error::StepLimit { limit: 5, .. }), "{err:?}");
 
-    let opts = Options {
-        max_events: 3,
-        ..Options::default()
-    };
+    let opts = Options::default().max_events(3);
     let err = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 100.0, &opts)
         .unwrap_err()
         .error;
@@ -421,10 +325,7 @@ fn jumps_that_rearm_their_guard_every_1e11_run_into_the_event_limit() {
     // the field pulls it straight back across the guard: a jump every 1e-11 s from t = 1, each
     // its own instant, until the event limit, which names the time they got to.
     let m = probe(|_, _| -1.0, |_, x| x, |x| x.max(0.0) + 1e-11);
-    let opts = Options {
-        max_events: 1000,
-        ..Options::default()
-    };
+    let opts = Options::default().max_events(1000);
     let err = simulate(&m, Only, 0.0, vector![1.0], 2.0, &opts)
         .unwrap_err()
         .error;

@@ -525,14 +525,8 @@ fn a_problem_on_a_short_time_scale_takes_the_steps_it_needs() {
     );
     // A first step or a largest step below the floor h_min_relative |t| is an option error.
     for opts in [
-        Options {
-            h_init: Some(1e-16),
-            ..Options::default()
-        },
-        Options {
-            h_max: 1e-16,
-            ..Options::default()
-        },
+        Options::default().h_init(1e-16),
+        Options::default().h_max(1e-16),
     ] {
         let err = simulate(&Fast, FastMode::Run, 10.0, Fast::state(1.0), 11.0, &opts)
             .unwrap_err()
@@ -594,11 +588,7 @@ fn paired<M, const N: usize>(events: &[hybrid::Event<M, N>], rtol: f64) {
 #[test]
 fn events_reached_together_are_logged_at_one_instant_in_surface_order() {
     for rtol in [1e-3, 1e-6, 1e-9] {
-        let opts = Options {
-            rtol,
-            atol: 1e-3 * rtol,
-            ..Options::default()
-        };
+        let opts = Options::default().rtol(rtol).atol(1e-3 * rtol);
         let x0 = Twins::state(1.0, 0.0, 2.0, 0.0, 0.0);
         let traj = simulate(&Twins, TwinsMode::Run, 0.0, x0, 20.0, &opts).unwrap();
         paired(&traj.events, rtol);
@@ -641,11 +631,7 @@ fn every_sliding_sample_is_on_the_surface_to_the_projection_threshold() {
     // surface. The samples at events (a sliding exit, located on the dense output) were up to
     // 30 times further off before they were projected too.
     for (rtol, atol) in [(1e-3, 1e-3), (1e-3, 1e-6), (1e-4, 1e-4), (1e-4, 1e-7)] {
-        let opts = Options {
-            rtol,
-            atol,
-            ..Options::default()
-        };
+        let opts = Options::default().rtol(rtol).atol(atol);
         let mut exits = 0;
         for k in 0..20 {
             let x0 = Circle::state(0.0, -1.05 - 0.05 * f64::from(k));

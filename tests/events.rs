@@ -14,12 +14,10 @@ use std::f64::consts::PI;
 #[test]
 fn oscillator_crossings_are_located_to_1e10() {
     for root_finder in [RootFinder::Illinois, RootFinder::Bisection] {
-        let opts = Options {
-            rtol: 1e-12,
-            atol: 1e-12,
-            root_finder,
-            ..Options::default()
-        };
+        let opts = Options::default()
+            .rtol(1e-12)
+            .atol(1e-12)
+            .root_finder(root_finder);
         let traj = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 20.0, &opts).unwrap();
         let times: Vec<f64> = traj.events.iter().map(|e| e.t).collect();
         // π/2 + kπ < 20: k = 0..=5.
@@ -39,10 +37,7 @@ fn oscillator_crossings_are_located_to_1e10() {
 fn rk4_and_euler_locate_crossings_at_their_order() {
     // RK4 with cubic Hermite dense output on the oscillator: crossing-time error ~h⁴.
     let rk4 = |step: f64| {
-        let opts = Options {
-            method: Method::Rk4 { step },
-            ..Options::default()
-        };
+        let opts = Options::default().method(Method::Rk4 { step });
         let traj = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 5.0, &opts).unwrap();
         assert_eq!(traj.events.len(), 2);
         (traj.events[1].t - 1.5 * PI).abs()
@@ -54,10 +49,7 @@ fn rk4_and_euler_locate_crossings_at_their_order() {
     // Forward Euler on x' = 1 − t: x = t − t²/2 + h t/2 on the grid, so the crossing of
     // x = 0.45 at 1 − √0.1 is off by ≈ h (first order).
     let euler = |step: f64| {
-        let opts = Options {
-            method: Method::Euler { step },
-            ..Options::default()
-        };
+        let opts = Options::default().method(Method::Euler { step });
         let traj = simulate(
             &Dip {
                 c: 0.45,
@@ -165,11 +157,7 @@ fn elastic_ball_conserves_energy_and_keeps_period() {
         e: 1.0,
         rest: false,
     };
-    let opts = Options {
-        rtol: 1e-12,
-        atol: 1e-12,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(1e-12).atol(1e-12);
     let traj = simulate(&ball, Ball::Flight, 0.0, vector![1.0, 0.0], 50.0, &opts).unwrap();
     let t1 = (2.0 / 9.81f64).sqrt();
     let jumps: Vec<_> = traj.events_of(EventKind::Jump).collect();
@@ -226,10 +214,7 @@ impl Model<1, 1> for Dip {
 #[test]
 fn direction_filters_and_double_crossings_inside_one_step() {
     // One RK4 step of 2 spans both crossings; both ends are below the surface.
-    let opts = Options {
-        method: Method::Rk4 { step: 2.0 },
-        ..Options::default()
-    };
+    let opts = Options::default().method(Method::Rk4 { step: 2.0 });
     let up = 1.0 - 0.1f64.sqrt();
     let down = 1.0 + 0.1f64.sqrt();
     let run = |watch| {
@@ -303,13 +288,7 @@ fn dormand_prince_error_falls_at_fifth_order() {
     // 2⁵ = 32.
     let mut errors = Vec::new();
     for h in [0.2, 0.1, 0.05, 0.025] {
-        let opts = Options {
-            h_init: Some(h),
-            h_max: h,
-            rtol: 0.9,
-            atol: 1.0,
-            ..Options::default()
-        };
+        let opts = Options::default().h_init(h).h_max(h).rtol(0.9).atol(1.0);
         let traj = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 20.0, &opts).unwrap();
         assert_eq!(traj.stats.steps_rejected, 0);
         assert_eq!(traj.events.len(), 6);
@@ -330,11 +309,7 @@ fn adaptive_error_follows_the_tolerance() {
     // 30 and the error stays within a small multiple of the tolerance.
     let mut last = f64::INFINITY;
     for tol in [1e-5, 1e-7, 1e-9, 1e-11] {
-        let opts = Options {
-            rtol: tol,
-            atol: tol,
-            ..Options::default()
-        };
+        let opts = Options::default().rtol(tol).atol(tol);
         let traj = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 10.0, &opts).unwrap();
         let exact = vector![10f64.cos(), -10f64.sin()];
         let err = rel_err(&traj.last.x, &exact);
@@ -346,12 +321,10 @@ fn adaptive_error_follows_the_tolerance() {
 
 #[test]
 fn output_times_sample_the_dense_output_and_csv_round_trips() {
-    let opts = Options {
-        rtol: 1e-10,
-        atol: 1e-12,
-        output_times: vec![0.0, 0.5, 1.0, 2.0, 3.0],
-        ..Options::default()
-    };
+    let opts = Options::default()
+        .rtol(1e-10)
+        .atol(1e-12)
+        .output_times(vec![0.0, 0.5, 1.0, 2.0, 3.0]);
     let traj = simulate(&Oscillator, Side::Pos, 0.0, vector![1.0, 0.0], 3.0, &opts).unwrap();
     assert_eq!(traj.outputs.len(), 5);
     for s in &traj.outputs {

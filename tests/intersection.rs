@@ -46,11 +46,7 @@ hybrid::model! {
 }
 
 fn tight() -> Options {
-    Options {
-        rtol: 1e-10,
-        atol: 1e-12,
-        ..Options::default()
-    }
+    Options::default().rtol(1e-10).atol(1e-12)
 }
 
 /// The relays from `(x, y, 0)` in `PP` at `t = 0` to `t_end`, at tight tolerances.
@@ -671,11 +667,7 @@ fn relays_that_let_go_together_or_in_turn_leave_the_corner_tangentially() {
             ..Ramps::default()
         };
         for tol in [1e-6, 1e-10] {
-            let opts = Options {
-                rtol: tol,
-                atol: tol,
-                ..Options::default()
-            };
+            let opts = Options::default().rtol(tol).atol(tol);
             let x0 = State::<3>::new(0.3, -0.2, 0.0);
             let traj = simulate(&r, RampsMode::PN, 0.0, x0, 3.0, &opts).unwrap();
             let kinds: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();

@@ -10,11 +10,7 @@ use models::stick_slip::{StickSlip, StickSlipMode};
 use proptest::prelude::*;
 
 fn tight() -> Options {
-    Options {
-        rtol: 1e-12,
-        atol: 1e-12,
-        ..Options::default()
-    }
+    Options::default().rtol(1e-12).atol(1e-12)
 }
 
 #[test]
@@ -22,10 +18,7 @@ fn stick_slip_sticks_and_slips_at_the_closed_form_times() {
     let m = StickSlip::default();
     let (_, t1, t2) = m.exact(0.0);
     let t_end = t2 + 3.0; // well inside the second slip phase (it lasts 2π)
-    let opts = Options {
-        output_times: (0..=50).map(|k| t_end * f64::from(k) / 50.0).collect(),
-        ..tight()
-    };
+    let opts = tight().output_times((0..=50).map(|k| t_end * f64::from(k) / 50.0));
     let traj = simulate(
         &m,
         StickSlipMode::SlipBack,
@@ -124,7 +117,7 @@ proptest! {
     ) {
         let m = Relay::default();
         let tol = 10f64.powf(-tol_exp);
-        let opts = Options { rtol: tol, atol: tol, save_steps: false, ..Options::default() };
+        let opts = Options::default().rtol(tol).atol(tol).save_steps(false);
         let t_exit = (1.0 / x2_0).ln() / m.a;
         let traj = simulate(&m, RelayMode::Down, 0.0, Relay::state(0.5, x2_0), t_exit + 0.5, &opts)
             .unwrap();
@@ -174,10 +167,7 @@ fn sliding_mode_controller_reaches_in_finite_time_and_decays_exponentially() {
     let m = SlidingModeControl::default();
     let x0 = 1.0;
     let t_end = 10.0;
-    let opts = Options {
-        output_times: (0..=100).map(|k| f64::from(k) * 0.1).collect(),
-        ..tight()
-    };
+    let opts = tight().output_times((0..=100).map(|k| f64::from(k) * 0.1));
     let traj = simulate(
         &m,
         SlidingModeControlMode::Pulling,
@@ -222,10 +212,7 @@ fn sliding_mode_controller_reaches_in_finite_time_and_decays_exponentially() {
 fn two_friction_contacts_stick_together_and_mass_one_slips_on_time() {
     use models::two_contacts::{TwoContacts, TwoContactsMode};
     let m = TwoContacts::default();
-    let opts = Options {
-        output_times: (0..=300).map(|k| f64::from(k) * 0.01).collect(),
-        ..tight()
-    };
+    let opts = tight().output_times((0..=300).map(|k| f64::from(k) * 0.01));
     let traj = simulate(
         &m,
         TwoContactsMode::BehindBehind,

@@ -24,7 +24,7 @@ proptest! {
         let tol = 10f64.powf(-tol_exp);
         let te = x2;
         let tx = te + ((2.0 - x1).powi(2) - 1.0) / 4.0;
-        let opts = Options { rtol: tol, atol: tol, save_steps: false, ..Options::default() };
+        let opts = Options::default().rtol(tol).atol(tol).save_steps(false);
         let traj = simulate(&Filippov2d, Side::Pos, 0.0, vector![x1, x2], tx + 1.0, &opts).unwrap();
         let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
         prop_assert_eq!(kinds, vec![EventKind::SlidingStart, EventKind::SlidingEnd]);

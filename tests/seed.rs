@@ -16,11 +16,7 @@ use models::evaporator::{exit_reference, Evaporator, EvaporatorMode, Reference};
 use models::roots::first_fall;
 
 fn tight() -> Options {
-    Options {
-        rtol: 1e-12,
-        atol: 1e-12,
-        ..Options::default()
-    }
+    Options::default().rtol(1e-12).atol(1e-12)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -35,10 +31,7 @@ fn evaporator_slides_onto_the_closed_form_motion() {
         "the open field pushes down"
     );
     let t_end = 60.0;
-    let opts = Options {
-        output_times: (0..=120).map(|k| f64::from(k) * 0.5).collect(),
-        ..tight()
-    };
+    let opts = tight().output_times((0..=120).map(|k| f64::from(k) * 0.5));
     let x0 = Evaporator::state(0.0, 0.0);
     let traj = simulate(&m, EvaporatorMode::Closed, 0.0, x0, t_end, &opts).unwrap();
     let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
@@ -136,11 +129,7 @@ fn evaporator_engine_needs_far_fewer_evaluations_than_euler_at_equal_error() {
     };
     let (euler_err, euler_evals) = run(&Options::naive_euler(0.025));
     // A loose engine tolerance already beats the seed's Euler step.
-    let loose = Options {
-        rtol: 1e-3,
-        atol: 1e-5,
-        ..Options::default()
-    };
+    let loose = Options::default().rtol(1e-3).atol(1e-5);
     let (engine_err, engine_evals) = run(&loose);
     assert!(
         engine_err < euler_err,
@@ -298,10 +287,7 @@ fn cam_follower_rides_the_cam_without_chattering() {
     eprintln!("Euler re-collisions: {n1} → {n2}");
     assert!(n1 >= 4 && n2 >= 8 * n1, "Euler {n1} → {n2}");
     // And while riding, the engine's rod stays on the cam to the tolerance.
-    let opts = Options {
-        output_times: (1..50).map(|k| t_lift * f64::from(k) / 50.0).collect(),
-        ..tight()
-    };
+    let opts = tight().output_times((1..50).map(|k| t_lift * f64::from(k) / 50.0));
     let traj = simulate(&m, CamFollowerMode::Free, 0.0, x0, t_lift, &opts).unwrap();
     for s in &traj.outputs {
         let (x, v, _) = m.cam(s.t);

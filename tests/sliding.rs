@@ -28,12 +28,10 @@ fn attracting_surface_is_reached_exactly_and_held_with_o1_events() {
 
 #[test]
 fn filippov_2d_entry_sliding_and_tangential_exit_match_closed_form() {
-    let opts = Options {
-        rtol: 1e-12,
-        atol: 1e-12,
-        output_times: (0..=30).map(|k| f64::from(k) * 0.1).collect(),
-        ..Options::default()
-    };
+    let opts = Options::default()
+        .rtol(1e-12)
+        .atol(1e-12)
+        .output_times((0..=30).map(|k| f64::from(k) * 0.1));
     let traj = simulate(&Filippov2d, Side::Pos, 0.0, vector![0.0, 1.0], 3.0, &opts).unwrap();
     let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
     assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
@@ -115,11 +113,7 @@ fn filippov_2d_exit_towards_the_mode_it_came_from() {
     let te = (1.0 - 0.6f64.sqrt()) / 2.0;
     let x1e = 2.0 * te;
     let tx = te + ((2.0 - x1e).powi(2) - 1.0) / 4.0;
-    let opts = Options {
-        rtol: 1e-12,
-        atol: 1e-12,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(1e-12).atol(1e-12);
     let traj = simulate(&Filippov2d, Side::Neg, 0.0, vector![0.0, -0.1], 2.0, &opts).unwrap();
     let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
     assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
@@ -225,13 +219,10 @@ fn mode_switches_stay_bounded_while_naive_euler_chatters() {
 
 #[test]
 fn seed_algorithm_follows_the_sliding_motion_to_first_order() {
-    let opts = Options {
-        sliding: SlidingMethod::SeedBisection {
-            step: 1e-3,
-            halvings: 30,
-        },
-        ..Options::default()
-    };
+    let opts = Options::default().sliding(SlidingMethod::SeedBisection {
+        step: 1e-3,
+        halvings: 30,
+    });
     let traj = simulate(&Filippov2d, Side::Pos, 0.0, vector![0.0, 1.0], 3.0, &opts).unwrap();
     let kinds: Vec<_> = traj.events.iter().map(|e| e.kind).collect();
     assert_eq!(kinds, [EventKind::SlidingStart, EventKind::SlidingEnd]);
@@ -273,14 +264,10 @@ fn inelastic_impact_rides_the_floor_and_leaves_where_gravity_loses() {
     let ratio = m.g / (m.a * m.omega * m.omega);
     let t_leave = (2.0 * std::f64::consts::PI + ratio.asin()) / m.omega;
     assert!(t_land < t_leave);
-    let opts = Options {
-        rtol: 1e-11,
-        atol: 1e-12,
-        output_times: (0..=40)
-            .map(|k| t_land + (t_leave - t_land) * f64::from(k) / 40.0)
-            .collect(),
-        ..Options::default()
-    };
+    let opts = Options::default()
+        .rtol(1e-11)
+        .atol(1e-12)
+        .output_times((0..=40).map(|k| t_land + (t_leave - t_land) * f64::from(k) / 40.0));
     let t_end = t_leave + 0.05;
     let traj = simulate(&m, Free, 0.0, vector![y0, 0.0], t_end, &opts).unwrap();
     assert_eq!(traj.termination, Termination::Completed);
@@ -365,10 +352,7 @@ fn an_empty_time_span_returns_the_initial_point() {
         2.0,
         vector![0.0, 1.0],
         2.0,
-        &Options {
-            output_times: vec![2.0],
-            ..Options::default()
-        },
+        &Options::default().output_times(vec![2.0]),
     )
     .unwrap();
     assert_eq!(traj.last.t, 2.0);

@@ -424,11 +424,7 @@ where
     let Some(q0) = quadrant(m, &x0) else {
         return Ok(());
     };
-    let opts = Options {
-        rtol: tol,
-        atol: tol,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(tol).atol(tol);
     let (hand, hand_fold) = outcome(m, m, q0, |q| q, x0, &opts, "hand-written")?;
     let (mac, mac_fold) = outcome(m, mm, mode_of(q0), quad, x0, &opts, "macro")?;
     // At a two-fold the continuation is not unique: where one version stops at one (or
@@ -767,11 +763,7 @@ fn sliding_into_a_corner_that_holds_nothing_leaves_in_the_consistent_mode() {
     };
     let x0 = State::<2>::new(0.6247992205241619, -1.7488707619824955);
     let tol = 10f64.powf(-7.813151068943377);
-    let opts = Options {
-        rtol: tol,
-        atol: tol,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(tol).atol(tol);
     let traj = simulate(&m, Quad(1), 0.0, x0, 4.0, &opts).unwrap();
     // In Q1 to x = c₀; the slide's weight of Q0, w = −fx₁/(fx₀ − fx₁), gives its speed up x = c₀.
     let t1 = (x0[0] - m.c0) / -q1[0];
@@ -878,11 +870,7 @@ fn sliding_into_a_two_fold_is_a_typed_error_at_the_two_fold() {
         0.04404050754919098,
     );
     let tol = 10f64.powf(-7.912148464760168);
-    let opts = Options {
-        rtol: tol,
-        atol: tol,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(tol).atol(tol);
     let q0 = quadrant(&m, &x0).unwrap();
     let (_, fold) = outcome(&m, &m, q0, |q| q, x0, &opts, "hand-written").unwrap();
     let fold = fold.expect("a two-fold");
@@ -907,11 +895,7 @@ fn slide_rate<const N: usize>(f_minus: &State<N>, f_plus: &State<N>, j: usize) -
 /// hand-written trajectory.
 fn both_3d(m: &Affine<3>, x0: State<3>, tol: f64) -> Trajectory<Quad, 3> {
     agree_3d(m, x0, tol).unwrap();
-    let opts = Options {
-        rtol: tol,
-        atol: tol,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(tol).atol(tol);
     simulate(m, quadrant(m, &x0).unwrap(), 0.0, x0, 4.0, &opts).unwrap()
 }
 
@@ -1327,11 +1311,7 @@ fn repeated_fold_exits_keep_the_accuracy_of_the_tolerance() {
     // run at 1e-12, and between the versions (`--nocapture`).
     let q0 = quadrant(&m, &x0).unwrap();
     let times = |tol: f64, hand: bool| -> Vec<f64> {
-        let opts = Options {
-            rtol: tol,
-            atol: tol,
-            ..Options::default()
-        };
+        let opts = Options::default().rtol(tol).atol(tol);
         if hand {
             event_times(&simulate(&m, q0, 0.0, x0, 4.0, &opts).unwrap())
         } else {
@@ -1364,11 +1344,7 @@ fn repeated_fold_exits_keep_the_accuracy_of_the_tolerance() {
 
 /// Both versions from `x0` end with `Error::TwoFold` at a point the test confirms itself.
 fn ends_at_a_two_fold(m: &Affine<3>, x0: State<3>, tol: f64) {
-    let opts = Options {
-        rtol: tol,
-        atol: tol,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(tol).atol(tol);
     let q0 = quadrant(m, &x0).unwrap();
     let hand = simulate(m, q0, 0.0, x0, 4.0, &opts).unwrap_err();
     let mac = simulate(
@@ -1645,11 +1621,7 @@ fn a_corner_exit_logs_no_spurious_repelling_pair() {
     let x0 = State::<3>::new(0.07766447798244519, 2.927183572302404, -0.958603956924377);
     let tol = 10f64.powf(-7.67073584336984);
     agree_3d(&m, x0, tol).unwrap();
-    let opts = Options {
-        rtol: tol,
-        atol: tol,
-        ..Options::default()
-    };
+    let opts = Options::default().rtol(tol).atol(tol);
     let hand = simulate(&m, quadrant(&m, &x0).unwrap(), 0.0, x0, 4.0, &opts).unwrap();
     // Slide on y = c₁, the intersection, and its two ends: nothing after.
     assert_eq!(hand.events.len(), 4, "{:?}", hand.events);

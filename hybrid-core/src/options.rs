@@ -53,9 +53,22 @@ pub enum RootFinder {
     Bisection,
 }
 
-/// Options of a simulation. `Options::default()` is a good start; every field is public and
-/// checked by [`Options::validate`] when a run starts.
+/// Options of a simulation. `Options::default()` is a good start; change what a run needs
+/// with the builder methods named after the fields, which consume and return the options:
+///
+/// ```
+/// use hybrid_core::{Method, Options};
+/// let opts = Options::default().rtol(1e-10).atol(1e-12).save_steps(false);
+/// assert_eq!(opts.rtol, 1e-10);
+/// let euler = Options::default().method(Method::Euler { step: 1e-3 });
+/// assert_eq!(euler.method, Method::Euler { step: 1e-3 });
+/// ```
+///
+/// Every field is public to read and to assign, and checked by [`Options::validate`] when a
+/// run starts. The struct is `#[non_exhaustive]`: later versions add options, so code outside
+/// the crate builds it from `Options::default()` rather than from a struct literal.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Options {
     /// Integration method.
     pub method: Method,
@@ -144,6 +157,59 @@ impl Default for Options {
     }
 }
 
+/// Builder methods `fn name(self, value) -> Self`, one per field, each documented as setting
+/// that field.
+macro_rules! setters {
+    ($($field:ident: $ty:ty),* $(,)?) => {
+        impl Options {
+            $(
+                #[doc = concat!("The options with [`Options::", stringify!($field), "`] set to `value`.")]
+                #[must_use]
+                pub fn $field(mut self, value: $ty) -> Self {
+                    self.$field = value;
+                    self
+                }
+            )*
+        }
+    };
+}
+
+setters! {
+    method: Method,
+    rtol: f64,
+    atol: f64,
+    h_max: f64,
+    h_min_relative: f64,
+    sliding: SlidingMethod,
+    locate_events: bool,
+    root_finder: RootFinder,
+    event_tol: f64,
+    surface_tol: f64,
+    double_crossing_samples: usize,
+    zeno_interval: f64,
+    max_steps: usize,
+    max_events: usize,
+    max_events_per_instant: usize,
+    save_steps: bool,
+}
+
+impl Options {
+    /// The options with [`Options::h_init`] set: `h_init(1e-3)` or `h_init(Some(1e-3))` fixes
+    /// the first step, `h_init(None)` lets the engine choose it.
+    #[must_use]
+    pub fn h_init(mut self, value: impl Into<Option<f64>>) -> Self {
+        self.h_init = value.into();
+        self
+    }
+
+    /// The options with [`Options::output_times`] set to the times `times` yields, in order.
+    #[must_use]
+    pub fn output_times(mut self, times: impl IntoIterator<Item = f64>) -> Self {
+        self.output_times = times.into_iter().collect();
+        self
+    }
+}
+
 fn invalid(option: &'static str, reason: impl Into<String>) -> Error {
     Error::InvalidOptions {
         option,
@@ -166,23 +232,19 @@ impl Options {
     /// Options for fixed-step forward Euler with the naive treatment of surfaces (no event
     /// location, no sliding): the chattering simulation of the seed's figures.
     pub fn naive_euler(step: f64) -> Options {
-        Options {
-            method: Method::Euler { step },
-            sliding: SlidingMethod::Off,
-            locate_events: false,
-            ..Options::default()
-        }
+        Options::default()
+            .method(Method::Euler { step })
+            .sliding(SlidingMethod::Off)
+            .locate_events(false)
     }
 
     /// Options for the seed paper's Algorithm 1: forward Euler with steps of at most `step`,
     /// events located by the root finder, and sliding followed by `halvings` bisections of the
     /// segment between the two one-step predictions ([`SlidingMethod::SeedBisection`]).
     pub fn seed_algorithm(step: f64, halvings: u32) -> Options {
-        Options {
-            method: Method::Euler { step },
-            sliding: SlidingMethod::SeedBisection { step, halvings },
-            ..Options::default()
-        }
+        Options::default()
+            .method(Method::Euler { step })
+            .sliding(SlidingMethod::SeedBisection { step, halvings })
     }
 
     /// The smallest step allowed at time `t`: `h_min_relative · |t|`, and at least the

@@ -38,10 +38,7 @@ fn fastest<const K: usize>(rounds: usize, runs: [(usize, &dyn Fn()); K]) -> [f64
 /// The engine/limit table: evaporator and 2-D system, engine and reduced ODE, each the
 /// fastest of `rounds` interleaved batches.
 pub fn sliding_ratios(rounds: usize) -> String {
-    let opts = Options {
-        save_steps: false,
-        ..Options::default()
-    };
+    let opts = Options::default().save_steps(false);
     let m = Evaporator::default();
     let r = Reference::new(&m);
     let (t0, t1) = (r.t_slide, r.t_slide + 200.0);
