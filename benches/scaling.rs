@@ -150,7 +150,7 @@ fn sliding_among_sawtooth<const K: usize>(
     let traj = simulate(&m, true, 0.0, x0, 2.0, &opts).unwrap();
     assert!(matches!(
         traj.last.motion,
-        hybrid::Motion::Filippov { surface: 0, .. }
+        hybrid::Motion::Filippov(s) if s.surface == 0
     ));
     println!(
         "sliding among sawtooth, K = {K}: {} steps, {} events",

@@ -110,7 +110,7 @@ fn bench(c: &mut Criterion) {
     let p0 = EvaporatorOnSurface::state(r.p_slide);
     // Both follow the same motion: check before timing.
     let full = simulate(&m, EvaporatorMode::Open, t0, x0, t1, &opts).unwrap();
-    assert!(matches!(full.last.motion, Motion::Filippov { .. }));
+    assert!(matches!(full.last.motion, Motion::Filippov(_)));
     let red = simulate(
         &reduced,
         EvaporatorOnSurfaceMode::Sliding,
@@ -229,7 +229,7 @@ fn chain(c: &mut Criterion) {
     let reduced = BeltChainStuck::default();
     let y0 = BeltChainStuck::state(0.0, 0.3, 0.0, -0.2, 0.0, 0.4, 0.0, 0.1, 0.0);
     let full = simulate(&m, BeltChainMode::Ahead, t0, x0, t1, &opts).unwrap();
-    assert!(matches!(full.last.motion, Motion::Filippov { .. }));
+    assert!(matches!(full.last.motion, Motion::Filippov(_)));
     assert_eq!(full.events.len(), 1, "{:?}", full.events);
     let red = simulate(&reduced, BeltChainStuckMode::Stuck, t0, y0, t1, &opts).unwrap();
     for (i, j) in [(0, 0), (2, 1), (5, 4), (9, 8)] {

@@ -118,7 +118,7 @@ fn a_ball_lying_on_a_floor_stays_at_rest_for_every_restitution() {
         .unwrap();
         assert_eq!(traj.termination, Termination::Completed);
         assert_eq!(traj.events.len(), 1, "e = {e}: {:?}", traj.events);
-        assert!(matches!(traj.last.motion, Motion::Constrained { .. }));
+        assert!(matches!(traj.last.motion, Motion::Constrained(_)));
         for s in traj.steps.iter().chain([&traj.last]) {
             assert!(s.x.amax() <= 1e-12, "e = {e}: {s:?}");
         }
@@ -153,7 +153,7 @@ fn a_mass_riding_a_platform_lifts_off_on_time_at_any_offset() {
                 end.t
             );
             for s in traj.steps.iter().filter(|s| s.t < lift) {
-                assert!(matches!(s.motion, Motion::Constrained { .. }));
+                assert!(matches!(s.motion, Motion::Constrained(_)));
                 let (c, dc) = (r.a * (r.w * s.t).sin(), r.a * r.w * (r.w * s.t).cos());
                 let scale = 1.0 + off;
                 assert!(
@@ -329,7 +329,7 @@ fn a_ball_on_an_offset_floor_comes_to_rest_at_the_accumulation_point() {
             "H = {floor_at}: {} vs {tz}",
             zeno.t
         );
-        assert!(matches!(zeno.after, Motion::Constrained { .. }));
+        assert!(matches!(zeno.after, Motion::Constrained(_)));
         assert!((traj.last.x - State::<2>::new(floor_at, 0.0)).amax() <= 1e-12 * (1.0 + floor_at));
     }
 }

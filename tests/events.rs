@@ -111,7 +111,7 @@ fn bouncing_ball_bounces_and_apexes_match_closed_form_and_comes_to_rest() {
     assert_eq!(traj.termination, Termination::Completed);
     let zeno = traj.events_of(EventKind::Zeno).next().unwrap();
     assert!((zeno.t - tz).abs() < 1e-10, "zeno {} vs {tz}", zeno.t);
-    assert!(matches!(zeno.after, hybrid::Motion::Constrained { .. }));
+    assert!(matches!(zeno.after, hybrid::Motion::Constrained(_)));
     assert!(traj.last.x.amax() < 1e-12, "{}", traj.last.x);
     // The sampled apex heights (accepted steps) never exceed the energy bound.
     for s in &traj.steps {

@@ -12,7 +12,7 @@
 
 use hybrid_models as models;
 
-use hybrid::{simulate, Error, EventKind, Model, Motion, Options, State, Trajectory};
+use hybrid::{simulate, Error, EventKind, Model, Motion, Options, Slide, State, Trajectory};
 use models::relay_array::RelayArray;
 
 hybrid::model! {
@@ -82,18 +82,8 @@ fn decoupled_relays_slide_on_the_intersection_with_each_relays_own_weights() {
     assert!((traj.events[1].t - 2.0).abs() < 1e-9, "{kinds:?}");
     assert!(matches!(
         traj.last.motion,
-        Motion::Intersection {
-            surfaces: [0, 1, _],
-            count: 2,
-            modes: [
-                RelaysMode::NN,
-                RelaysMode::PN,
-                RelaysMode::NP,
-                RelaysMode::PP,
-                ..
-            ],
-            ..
-        }
+        Motion::Intersection(i) if i.surfaces() == [0, 1]
+            && i.modes() == [RelaysMode::NN, RelaysMode::PN, RelaysMode::NP, RelaysMode::PP]
     ));
     // Held on both surfaces by the projection.
     assert!(
@@ -158,7 +148,7 @@ fn coupled_relays_slide_with_the_weights_that_make_both_rates_vanish() {
     let start = traj
         .events
         .iter()
-        .find(|e| matches!(e.after, Motion::Intersection { .. }))
+        .find(|e| matches!(e.after, Motion::Intersection(_)))
         .expect("sliding on the intersection");
     // Normal components in the corners NN, PN, NP, PP.
     let rates = |mode| {
@@ -196,17 +186,17 @@ fn intersection_sliding_ends_when_a_weight_reaches_one() {
         .iter()
         .find(|e| e.kind == EventKind::SlidingEnd)
         .expect("the end of sliding on the intersection");
-    assert!(matches!(end.before, Motion::Intersection { .. }));
+    assert!(matches!(end.before, Motion::Intersection(_)));
     assert!((end.t - 4.0).abs() < 1e-8, "{}", end.t);
     assert_eq!(end.surface, 0);
     assert!(matches!(
         traj.last.motion,
-        Motion::Filippov {
+        Motion::Filippov(Slide {
             surface: 1,
             alpha: RelaysMode::PN,
             beta: RelaysMode::PP,
             ..
-        }
+        })
     ));
     let x = -(t_end - 4.0) + (t_end * t_end - 16.0) / 8.0;
     assert!(
@@ -246,12 +236,8 @@ fn hand_written_bitmask_modes_slide_on_two_surfaces() {
     let traj = simulate(&m, 0b011, 0.0, x0, 2.4, &tight()).unwrap();
     assert!(matches!(
         traj.last.motion,
-        Motion::Intersection {
-            surfaces: [0, 1, _],
-            count: 2,
-            modes: [0b000, 0b001, 0b010, 0b011, ..],
-            ..
-        }
+        Motion::Intersection(i) if i.surfaces() == [0, 1]
+            && i.modes() == [0b000, 0b001, 0b010, 0b011]
     ));
     assert!((traj.last.x[2] - (-3.0 + 1.2 * 2.4)).abs() < 1e-10);
 }
@@ -271,11 +257,7 @@ fn three_decoupled_relays_slide_on_the_triple_intersection() {
     }
     assert!(matches!(
         traj.last.motion,
-        Motion::Intersection {
-            surfaces: [0, 1, 2],
-            count: 3,
-            ..
-        }
+        Motion::Intersection(i) if i.surfaces() == [0, 1, 2]
     ));
     assert!(
         (0..3).all(|i| traj.last.x[i].abs() < 1e-12),
@@ -339,7 +321,7 @@ fn three_coupled_relays_slide_with_weights_that_make_every_rate_vanish() {
     let start = traj
         .events
         .iter()
-        .find(|e| matches!(e.after, Motion::Intersection { count: 3, .. }))
+        .find(|e| matches!(e.after, Motion::Intersection(i) if i.surfaces().len() == 3))
         .expect("sliding on the triple intersection");
     assert!(
         (0..3).all(|i| traj.last.x[i].abs() < 1e-12),
@@ -371,18 +353,14 @@ fn sliding_on_three_surfaces_ends_on_two_when_a_weight_reaches_one() {
         .iter()
         .find(|e| e.kind == EventKind::SlidingEnd)
         .expect("the end of sliding on three surfaces");
-    assert!(matches!(end.before, Motion::Intersection { count: 3, .. }));
+    assert!(matches!(end.before, Motion::Intersection(i) if i.surfaces().len() == 3));
     assert!((end.t - 10.0).abs() < 1e-8, "{}", end.t);
     assert_eq!(end.surface, 0);
     assert!(
         matches!(
             traj.last.motion,
-            Motion::Intersection {
-                surfaces: [1, 2, _],
-                count: 2,
-                modes: [0b001, 0b011, 0b101, 0b111, ..],
-                ..
-            }
+            Motion::Intersection(i) if i.surfaces() == [1, 2]
+                && i.modes() == [0b001, 0b011, 0b101, 0b111]
         ),
         "{}",
         traj.last.motion
@@ -444,7 +422,7 @@ fn both_surfaces_reached_at_the_same_instant() {
         "{:?}",
         traj.events
     );
-    assert!(matches!(traj.last.motion, Motion::Intersection { .. }));
+    assert!(matches!(traj.last.motion, Motion::Intersection(_)));
     // λ = (1/2, 1/2): z' = (c₀ + c₁ + c₂ + c₃)/4 = 2.75 after t = 1.
     let z = r.c3 + 2.75 * 2.0;
     assert!(
@@ -465,14 +443,14 @@ fn crossing_a_second_surface_while_sliding_on_the_first() {
     let t_end = 4.0;
     let traj = from_pp(&r, 1.0, 8.0, t_end);
     assert!(
-        matches!(traj.last.motion, Motion::Filippov { surface: 0, .. }),
+        matches!(traj.last.motion, Motion::Filippov(s) if s.surface == 0),
         "{:?}",
         traj.events
     );
     assert!(
         traj.events
             .iter()
-            .all(|e| !matches!(e.after, Motion::Intersection { .. })),
+            .all(|e| !matches!(e.after, Motion::Intersection(_))),
         "{:?}",
         traj.events
     );
@@ -510,9 +488,9 @@ proptest::proptest! {
         let start = traj
             .events
             .iter()
-            .find(|e| matches!(e.after, Motion::Intersection { .. }))
+            .find(|e| matches!(e.after, Motion::Intersection(_)))
             .expect("sliding on the intersection");
-        let held = matches!(traj.last.motion, Motion::Intersection { .. });
+        let held = matches!(traj.last.motion, Motion::Intersection(_));
         proptest::prop_assert!(held, "{:?}", traj.events);
         proptest::prop_assert!(traj.last.x[0].abs() < 1e-12 && traj.last.x[1].abs() < 1e-12);
         let corners = Relays::MODES.map(|mode| {
@@ -624,7 +602,7 @@ fn a_bead_held_on_a_ring_by_two_relays_keeps_its_phase() {
     assert!((starts[0].2 - 0.5).abs() < 1e-9 && (starts[1].2 - ln2).abs() < 1e-9);
     assert!(matches!(
         traj.last.motion,
-        Motion::Intersection { count: 2, .. }
+        Motion::Intersection(i) if i.surfaces().len() == 2
     ));
     let phase = ring.wo * ln2 + 0.5 * (ring.wi + ring.wo) * (20.0 - ln2);
     let expected = State::<3>::new(phase.cos(), phase.sin(), 0.0);

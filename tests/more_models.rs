@@ -225,7 +225,7 @@ fn two_friction_contacts_stick_together_and_mass_one_slips_on_time() {
     let both = traj
         .events
         .iter()
-        .position(|e| matches!(e.after, Motion::Intersection { count: 2, .. }))
+        .position(|e| matches!(e.after, Motion::Intersection(i) if i.surfaces().len() == 2))
         .expect("both masses stick");
     let start = &traj.events[both];
     let end = &traj.events[both + 1];
@@ -233,7 +233,7 @@ fn two_friction_contacts_stick_together_and_mass_one_slips_on_time() {
     let (t_end, which) = m.double_stick_end(start.t, start.x[0], start.x[2]);
     assert_eq!(which, 0);
     assert!((end.t - t_end).abs() < 1e-9, "{} vs {t_end}", end.t);
-    assert!(matches!(end.after, Motion::Filippov { surface: 1, .. }));
+    assert!(matches!(end.after, Motion::Filippov(s) if s.surface == 1));
     // On the intersection both masses move with the belt, positions linear in t.
     for s in traj.outputs.iter().filter(|s| s.t > start.t && s.t < end.t) {
         assert!((s.x[1] - m.vb).abs() < 1e-12 && (s.x[3] - m.vb).abs() < 1e-12);

@@ -19,7 +19,7 @@ fn attracting_surface_is_reached_exactly_and_held_with_o1_events() {
         assert!((e.t - 1.0).abs() < 1e-12, "entry at {}", e.t);
         // Filippov: r = 1/2, v = 0: the state stays at 0 exactly (projection).
         assert_eq!(traj.last.x[0], 0.0);
-        assert!(matches!(traj.last.motion, Motion::Filippov { .. }));
+        assert!(matches!(traj.last.motion, Motion::Filippov(_)));
         assert!((traj.stats.sliding_time - (horizon - 1.0)).abs() < 1e-9 * horizon);
         // Large steps along the surface: the step count does not grow with the horizon.
         assert!(traj.stats.steps_accepted < 60, "{:?}", traj.stats);
@@ -422,7 +422,7 @@ fn a_jump_elsewhere_keeps_the_sliding_going() {
         assert_eq!(e.kind, EventKind::Jump);
         assert!((e.t - t).abs() < 1e-9, "{log:?}");
         assert_eq!(e.before, e.after);
-        assert!(matches!(e.after, Motion::Filippov { surface: 0, .. }));
+        assert!(matches!(e.after, Motion::Filippov(s) if s.surface == 0));
     }
     assert_eq!(traj.last.x[0], 0.0);
     assert!(traj.last.x[1].abs() < 1e-9, "{}", traj.last.x);

@@ -1063,12 +1063,12 @@ fn a_face_slide_that_leaves_to_second_order_continues_the_motion() {
     };
     let x0 = State::<3>::new(0.0, -0.579290571370182, 0.0);
     let traj = both_3d(&m, x0, 1e-6);
-    let slide = hybrid::Motion::Filippov {
+    let slide = hybrid::Motion::Filippov(hybrid::Slide {
         surface: 0,
         alpha: Quad(0),
         beta: Quad(1),
-        alpha_side: -1,
-    };
+        alpha_side: hybrid::Side::Negative,
+    });
     assert_eq!(traj.last.motion, slide, "{:?}", traj.events);
     let exit = traj.events.last().unwrap();
     assert_eq!(

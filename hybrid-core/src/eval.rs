@@ -7,6 +7,7 @@
 
 use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::model::{Direction, FilippovPoint, Model, State, Transition};
+use crate::motion::Contact;
 use crate::motion::Motion;
 use crate::trajectory::Stats;
 
@@ -191,12 +192,12 @@ where
         t: f64,
         x: &State<N>,
     ) -> Result<State<N>, Fault> {
-        let motion = Motion::Constrained {
+        let motion = Motion::Constrained(Contact {
             surface,
             mode,
-            direction: direction.sign() as i8,
+            direction,
             order: 0,
-        };
+        });
         match self.model.transition(mode, surface, direction, t, x) {
             Transition::Jump { state, .. } if state.iter().all(|v| v.is_finite()) => Ok(state),
             Transition::Jump { .. } => Err(Fault::from(Error::NonFiniteReset {

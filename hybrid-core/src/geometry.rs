@@ -280,6 +280,7 @@ where
 /// estimate is `|r_δ − r_2δ|` (four times the `O(δ²)` truncation error of `r_δ`) plus the
 /// rounding `4ε max(|h|, 1 + ‖x‖∞)/δ` (the terms of `h` are of the state's size where `h` is
 /// small). Evaluates `h` directly, so it is meaningful whatever `surface_rate` does.
+#[inline]
 pub(crate) fn rate_estimate<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     i: usize,

@@ -58,7 +58,7 @@ pub use event::{Event, EventKind};
 pub use model::{
     rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
 };
-pub use motion::{Motion, NamedMotion};
+pub use motion::{Contact, Intersection, Motion, NamedMotion, Side, Slide};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
 pub use trajectory::{Failure, Sample, Stats, Termination, Trajectory};

@@ -4,61 +4,147 @@
 use crate::model::Direction;
 use core::fmt::{self, Debug, Display};
 
+/// A side of a switching surface: where `h < 0` or where `h > 0`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// `h < 0`.
+    Negative,
+    /// `h > 0`.
+    Positive,
+}
+
+impl Side {
+    /// `−1.0` on the negative side, `+1.0` on the positive one.
+    #[inline]
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Negative => -1.0,
+            Side::Positive => 1.0,
+        }
+    }
+
+    /// The other side.
+    #[inline]
+    pub fn opposite(self) -> Side {
+        match self {
+            Side::Negative => Side::Positive,
+            Side::Positive => Side::Negative,
+        }
+    }
+
+    /// The side a crossing in direction `d` ends on: positive after a rising one.
+    #[inline]
+    pub fn after(d: Direction) -> Side {
+        match d {
+            Direction::Rising => Side::Positive,
+            Direction::Falling => Side::Negative,
+        }
+    }
+
+    /// `±1`, as the engine keeps sides.
+    #[inline]
+    pub(crate) fn as_i8(self) -> i8 {
+        match self {
+            Side::Negative => -1,
+            Side::Positive => 1,
+        }
+    }
+}
+
+/// Filippov sliding on `surface` between the region modes `alpha`, on `alpha_side` of the
+/// surface, and `beta`, on the other, with the equivalent field
+/// `v = r fα + (1 − r) fβ`, `r = fβn / (fβn − fαn)` ([`Motion::Filippov`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slide<M> {
+    /// The surface slid along.
+    pub surface: usize,
+    /// Mode on the `alpha_side` of the surface.
+    pub alpha: M,
+    /// Mode on the other side.
+    pub beta: M,
+    /// The side of the surface that is `alpha`'s region.
+    pub alpha_side: Side,
+}
+
+/// Filippov sliding on the intersection of two or three region surfaces with the
+/// multilinear combination `v = Σ_c w_c(λ) f_c` of the `2^k` region modes around it that is
+/// tangent to all of them (Dieci and Lopez; [`Motion::Intersection`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Intersection<M> {
+    /// The surfaces, in increasing index (the first `count` are used).
+    pub(crate) surfaces: [usize; MAX_SURFACES],
+    /// How many surfaces (2 or 3).
+    pub(crate) count: u8,
+    /// The region modes around the intersection: `modes[Σⱼ cⱼ 2ʲ]` lies on the positive side
+    /// of `surfaces[j]` where `cⱼ = 1` (the first `2^count` are used).
+    pub(crate) modes: [M; CORNERS],
+    /// Index into `modes` of the mode the motion was entered from, whose watch filters apply
+    /// to the other surfaces.
+    pub(crate) entered: u8,
+    /// Which solution for the weights the motion follows: on two surfaces the root of the
+    /// quadratic in `λ₀`, `false` for `(−b − √Δ)/2a`, `true` for `(−b + √Δ)/2a`, chosen where
+    /// the motion begins and kept up to where it leaves the square (`false` on three surfaces;
+    /// see the crate docs). A `bool`, not the `u8` the weights take: its niche holds
+    /// [`Motion`]'s tag, which keeps a `Motion` as small as its largest kind.
+    pub(crate) branch: bool,
+}
+
+impl<M: Copy> Intersection<M> {
+    /// The surfaces slid along, in increasing index.
+    pub fn surfaces(&self) -> &[usize] {
+        &self.surfaces[..usize::from(self.count)]
+    }
+
+    /// The `2^k` region modes around the intersection of `k` surfaces, by corner: the mode at
+    /// index `Σⱼ cⱼ 2ʲ` lies on the positive side of the `j`-th surface where `cⱼ = 1`.
+    pub fn modes(&self) -> &[M] {
+        &self.modes[..1 << self.count]
+    }
+
+    /// The mode the motion was entered from (its watch filters apply to the other surfaces).
+    pub fn entered(&self) -> M {
+        self.modes[usize::from(self.entered)]
+    }
+
+    /// Which solution for the weights the motion follows: on two surfaces the root of the
+    /// quadratic in `λ₀`, 0 for `(−b − √Δ)/2a`, 1 for `(−b + √Δ)/2a`; 0 on three surfaces.
+    pub fn branch(&self) -> u8 {
+        u8::from(self.branch)
+    }
+}
+
+/// Contact after impacts on the guard `surface`: the field of `mode` presses into it and the
+/// impacts accumulate, so the state stays on the guard and moves with `v = f_mode + μ d`
+/// ([`Motion::Constrained`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Contact<M> {
+    /// The guard slid along.
+    pub surface: usize,
+    /// The mode whose field presses into the guard.
+    pub mode: M,
+    /// The direction of the guard's crossings the impacts happen in.
+    pub direction: Direction,
+    /// Order of the contact: 1 when the field crosses the guard at a nonzero rate
+    /// (`dh/dt ≠ 0`), 2 when it is tangent and its curvature presses in
+    /// (`dh/dt = 0`, `d²h/dt² ≠ 0`: a position-level contact after an inelastic impact).
+    pub order: u8,
+}
+
 /// What moves the state: one mode's field, or a sliding motion along a surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Motion<M> {
     /// The field of a mode.
     Mode(M),
-    /// Filippov sliding on `surface` between the region modes `alpha` (on the side of the
-    /// surface given by `alpha_side`, `±1`) and `beta`, with the equivalent field
-    /// `v = r fα + (1 − r) fβ`, `r = fβn / (fβn − fαn)`.
-    Filippov {
-        /// The surface slid along.
-        surface: usize,
-        /// Mode on the `alpha_side` of the surface.
-        alpha: M,
-        /// Mode on the other side.
-        beta: M,
-        /// Sign of `h` in `alpha`'s region.
-        alpha_side: i8,
-    },
-    /// Filippov sliding on the intersection of `count` region surfaces (2 or 3: codimension
-    /// 2 or 3), with the multilinear combination `v = Σ_c w_c(λ) f_c` of the `2^count` region
-    /// modes around it that is tangent to all of them (Dieci and Lopez; see the crate docs).
-    Intersection {
-        /// The surfaces, in increasing index (the first `count` are used).
-        surfaces: [usize; 3],
-        /// How many surfaces.
-        count: u8,
-        /// The region modes around the intersection: `modes[Σⱼ cⱼ 2ʲ]` lies on the positive
-        /// side of `surfaces[j]` where `cⱼ = 1` (the first `2^count` are used).
-        modes: [M; 8],
-        /// Index into `modes` of the mode the motion was entered from, whose watch filters
-        /// apply to the other surfaces.
-        entered: u8,
-        /// Which solution for the weights the motion follows: on two surfaces the root of the
-        /// quadratic in `λ₀`, 0 for `(−b − √Δ)/2a`, 1 for `(−b + √Δ)/2a`, chosen where the
-        /// motion begins and kept up to where it leaves the square (0 on three surfaces; see
-        /// the crate docs).
-        branch: u8,
-    },
-    /// Contact after impacts: the field of `mode` presses into the guard `surface` and the
-    /// impacts accumulate, so the state stays on the guard and moves with `v = f_mode + μ d`,
+    /// Filippov sliding on one region surface between the modes on its two sides.
+    Filippov(Slide<M>),
+    /// Filippov sliding on the intersection of two or three region surfaces (codimension 2
+    /// or 3; see the crate docs).
+    Intersection(Intersection<M>),
+    /// Contact after impacts: the state stays on the guard and moves with `v = f_mode + μ d`,
     /// `d` the impact direction and `μ` the multiplier that keeps the contact (a follower
     /// riding its cam, a ball at rest on a floor; for every restitution).
-    Constrained {
-        /// The guard slid along.
-        surface: usize,
-        /// The mode whose field presses into the guard.
-        mode: M,
-        /// The guard's watched direction, as `±1`.
-        direction: i8,
-        /// Order of the contact: 1 when the field crosses the guard at a nonzero rate
-        /// (`dh/dt ≠ 0`), 2 when it is tangent and its curvature presses in
-        /// (`dh/dt = 0`, `d²h/dt² ≠ 0`: a position-level contact after an inelastic impact).
-        order: u8,
-    },
+    Constrained(Contact<M>),
 }
 
 impl<M: Copy> Motion<M> {
@@ -67,28 +153,27 @@ impl<M: Copy> Motion<M> {
     pub fn base_mode(&self) -> M {
         match *self {
             Motion::Mode(m) => m,
-            Motion::Filippov { alpha, .. } => alpha,
-            Motion::Intersection { modes, entered, .. } => modes[usize::from(entered)],
-            Motion::Constrained { mode, .. } => mode,
+            Motion::Filippov(s) => s.alpha,
+            Motion::Intersection(i) => i.entered(),
+            Motion::Constrained(c) => c.mode,
         }
     }
 
     /// The surface a sliding motion slides along (`None` for a mode's field); on an
-    /// intersection, the lower-indexed of its two surfaces.
+    /// intersection, the lower-indexed of its surfaces.
     pub fn sliding_surface(&self) -> Option<usize> {
         match *self {
             Motion::Mode(_) => None,
-            Motion::Intersection { surfaces, .. } => Some(surfaces[0]),
-            Motion::Filippov { surface, .. } | Motion::Constrained { surface, .. } => Some(surface),
+            Motion::Intersection(i) => Some(i.surfaces[0]),
+            Motion::Filippov(Slide { surface, .. })
+            | Motion::Constrained(Contact { surface, .. }) => Some(surface),
         }
     }
 
     /// Whether the motion slides along surface `i`.
     pub fn slides_on(&self, i: usize) -> bool {
-        match *self {
-            Motion::Intersection {
-                surfaces, count, ..
-            } => surfaces[..usize::from(count)].contains(&i),
+        match self {
+            Motion::Intersection(x) => x.surfaces().contains(&i),
             _ => self.sliding_surface() == Some(i),
         }
     }
@@ -99,12 +184,12 @@ impl<M: Copy> Motion<M> {
     }
 
     /// The number of surfaces the motion keeps the state on: 0 in a mode, 1 sliding on one
-    /// surface (Filippov or constrained), `count` on an intersection.
+    /// surface (Filippov or constrained), `k` on an intersection of `k`.
     pub fn codimension(&self) -> usize {
         match *self {
             Motion::Mode(_) => 0,
-            Motion::Filippov { .. } | Motion::Constrained { .. } => 1,
-            Motion::Intersection { count, .. } => usize::from(count),
+            Motion::Filippov(_) | Motion::Constrained(_) => 1,
+            Motion::Intersection(i) => usize::from(i.count),
         }
     }
 
@@ -152,29 +237,23 @@ impl<M: Debug, F: Fn(usize) -> Option<&'static str>> Display for NamedMotion<'_,
         };
         match self.motion {
             Motion::Mode(m) => write!(f, "{m:?}"),
-            Motion::Filippov {
+            Motion::Filippov(Slide {
                 surface: i,
                 alpha,
                 beta,
                 ..
-            } => {
+            }) => {
                 write!(f, "sliding({alpha:?}|{beta:?} on ")?;
                 surface(f, *i)?;
                 f.write_str(")")
             }
-            Motion::Intersection {
-                surfaces,
-                count,
-                modes,
-                ..
-            } => {
-                let k = usize::from(*count);
+            Motion::Intersection(x) => {
                 f.write_str("sliding(")?;
-                for (c, m) in modes[..1 << k].iter().enumerate() {
+                for (c, m) in x.modes[..1 << x.count].iter().enumerate() {
                     write!(f, "{}{m:?}", if c == 0 { "" } else { "|" })?;
                 }
                 f.write_str(" on ")?;
-                for (j, &s) in surfaces[..k].iter().enumerate() {
+                for (j, &s) in x.surfaces[..usize::from(x.count)].iter().enumerate() {
                     if j > 0 {
                         f.write_str("&")?;
                     }
@@ -182,9 +261,9 @@ impl<M: Debug, F: Fn(usize) -> Option<&'static str>> Display for NamedMotion<'_,
                 }
                 f.write_str(")")
             }
-            Motion::Constrained {
+            Motion::Constrained(Contact {
                 surface: i, mode, ..
-            } => {
+            }) => {
                 write!(f, "constrained({mode:?} on ")?;
                 surface(f, *i)?;
                 f.write_str(")")
@@ -224,15 +303,6 @@ pub(crate) fn corner_side(c: usize, j: usize) -> i8 {
 /// Values of the exit functions of a sliding motion (two per surface slid along; `+∞` where
 /// unused).
 pub(crate) type Exits = [f64; 2 * MAX_SURFACES];
-
-/// `+1 → Rising`, otherwise `Falling`.
-pub(crate) fn direction_of(sign: i8) -> Direction {
-    if sign > 0 {
-        Direction::Rising
-    } else {
-        Direction::Falling
-    }
-}
 
 #[cfg(test)]
 mod tests {

@@ -72,7 +72,7 @@ pub fn sliding_ratios(rounds: usize) -> String {
     };
     // Both follow the same motion: checked before timing.
     let (full, red) = (engine_contact().unwrap(), reduced_contact().unwrap());
-    assert!(matches!(full.last.motion, Motion::Constrained { .. }));
+    assert!(matches!(full.last.motion, Motion::Constrained(_)));
     assert!((full.last.x - red.last.x).amax() < 1e-8);
     let [ev, ev_reduced, d2, d2_reduced, d2_one, d2_one_reduced, ct, ct_reduced] = fastest(
         rounds,

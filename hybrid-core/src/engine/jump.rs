@@ -9,6 +9,7 @@ use crate::event::EventKind;
 use crate::geometry::{curvature, flow, onto_guard, probe_step};
 use crate::model::{Direction, Model, State, Transition};
 use crate::motion::Motion;
+use crate::motion::{Contact, Slide};
 use crate::options::SlidingMethod;
 use crate::sliding::exit_values;
 use crate::stepper::{scaled_norm, Stepper};
@@ -40,7 +41,7 @@ where
     /// positive). The sliding then goes on from the reset state with one `Jump` event, instead
     /// of ending, jumping and starting again.
     pub(super) fn jump_keeps_sliding(&mut self, i: usize, state: &State<N>) -> Result<bool, Fault> {
-        let Motion::Filippov { surface, .. } = self.motion else {
+        let Motion::Filippov(Slide { surface, .. }) = self.motion else {
             return Ok(false);
         };
         if surface == i || !state.iter().all(|v| v.is_finite()) {
@@ -97,12 +98,12 @@ where
                 None => None,
             };
             if let Some(order) = chain {
-                self.motion = Motion::Constrained {
+                self.motion = Motion::Constrained(Contact {
                     surface: i,
                     mode: m,
-                    direction: d.sign() as i8,
+                    direction: d,
                     order,
-                };
+                });
                 self.sides[i] = -d.sign() as i8;
                 self.x = state;
                 if !fixed {

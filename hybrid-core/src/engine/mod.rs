@@ -35,6 +35,7 @@ use crate::eval::{at, Probe};
 use crate::event::Event;
 use crate::geometry::onto_guard;
 use crate::model::{Model, State, Watch};
+use crate::motion::Contact;
 use crate::motion::{Exits, Motion, MAX_SURFACES};
 use crate::options::{Method, Options};
 use crate::sliding::{exits_at, motion_eval, motion_velocity};
@@ -397,7 +398,7 @@ where
                 break;
             }
             let mut x = state_at(&self.stepper, to);
-            if let Motion::Constrained { surface, .. } = self.motion {
+            if let Motion::Constrained(Contact { surface, .. }) = self.motion {
                 let hv = self.probe.model.surface(surface, to, &x);
                 x = onto_guard(&mut self.probe, surface, to, &x, hv);
             }

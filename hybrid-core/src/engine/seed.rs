@@ -3,7 +3,8 @@
 use super::Engine;
 use crate::error::Fault;
 use crate::model::Model;
-use crate::motion::{direction_of, Motion};
+use crate::motion::Motion;
+use crate::motion::{Contact, Intersection, Slide};
 use crate::sliding::exit_values;
 use crate::stepper::Stepper;
 
@@ -24,13 +25,13 @@ where
         let x0 = self.x;
         let next = match self.motion {
             Motion::Mode(_) => return Ok(()),
-            Motion::Filippov {
+            Motion::Filippov(Slide {
                 surface,
                 alpha,
                 beta,
                 alpha_side,
-            } => {
-                let s = f64::from(alpha_side);
+            }) => {
+                let s = alpha_side.sign();
                 let fa = self.probe.field(alpha, self.t, &x0)?;
                 let fb = self.probe.field(beta, self.t, &x0)?;
                 let (pa, pb) = (x0 + fa * dt, x0 + fb * dt);
@@ -55,21 +56,21 @@ where
                     Ok(pa + (pb - pa) * (0.5 * (lo + hi)))
                 }
             }
-            Motion::Intersection {
+            Motion::Intersection(Intersection {
                 surfaces, count, ..
-            } => {
+            }) => {
                 // Not entered with this method (see `Engine::cross`).
                 let reason = "the seed's algorithm slides on one surface at a time";
                 return Err(Fault::from(
                     self.intersection_sliding(&surfaces[..usize::from(count)], reason),
                 ));
             }
-            Motion::Constrained {
+            Motion::Constrained(Contact {
                 surface,
                 mode,
                 direction,
                 ..
-            } => {
+            }) => {
                 // Flow-then-reset (the seed's step "inferring jumps"), while the field still
                 // presses into the guard (the exit function of the engine, exact for contacts
                 // of any order where a one-step prediction is not).
@@ -77,9 +78,7 @@ where
                 if pressing > 0.0 {
                     let f = self.probe.field(mode, self.t, &x0)?;
                     let p = x0 + f * dt;
-                    Ok(self
-                        .probe
-                        .reset(mode, surface, direction_of(direction), t1, &p)?)
+                    Ok(self.probe.reset(mode, surface, direction, t1, &p)?)
                 } else {
                     Err(0)
                 }

@@ -7,6 +7,7 @@ use crate::event::EventKind;
 use crate::geometry::probe_step;
 use crate::model::{Direction, Model, Transition, Watch};
 use crate::motion::{corner_side, corner_with, corner_without, Motion, CORNERS, MAX_SURFACES};
+use crate::motion::{Contact, Intersection, Side, Slide};
 use crate::options::SlidingMethod;
 use crate::sliding::filippov::{two_fold, TWO_FOLD};
 use crate::sliding::intersection::{corner_point, interior, intersection_point, Leave, FOLD_EXIT};
@@ -75,9 +76,9 @@ where
         motion: Motion<Md::Mode>,
         except: Option<Leave>,
     ) -> Result<Option<Leave>, Fault> {
-        let Motion::Intersection {
+        let Motion::Intersection(Intersection {
             surfaces, modes, ..
-        } = motion
+        }) = motion
         else {
             return Ok(None);
         };
@@ -98,13 +99,13 @@ where
         let before = self.motion;
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
-            Motion::Intersection {
+            Motion::Intersection(Intersection {
                 surfaces,
                 count,
                 modes,
                 entered,
                 branch,
-            } => {
+            }) => {
                 // λⱼ reached 0 (even k) or 1 (odd k): the state leaves surface j to that side
                 // and slides on the others between the modes on that side. At a fold of two
                 // surfaces' weights no face is reached: `j` then only feeds the face test,
@@ -128,16 +129,17 @@ where
                     // location and the projection leave of it); otherwise they ceased to exist
                     // at a fold, where both branches meet and no face is reached.
                     let bound = f64::from(side as u8);
-                    let (other, mine) = (1 - (branch & 1), c.weights(branch));
+                    let branch = u8::from(branch);
+                    let (other, mine) = (1 - branch, c.weights(branch));
                     let at_face = !fold && mine.is_some_and(|l| (l[j] - bound).abs() <= FACE_BAND);
                     // The face's slide is tangent to surface j here; it leaves the corner only
                     // if it moves into side `side` of j after.
-                    let face = Motion::Filippov {
+                    let face = Motion::Filippov(Slide {
                         surface: surfaces[o],
                         alpha: modes[below],
                         beta: modes[above],
-                        alpha_side: -1,
-                    };
+                        alpha_side: Side::Negative,
+                    });
                     let holds = at_face && presses;
                     if !holds || !self.slide_moves_to(face, surfaces[j], corner_side(below, j))? {
                         // At a face, where the other branch of weights lies inside the square
@@ -152,13 +154,13 @@ where
                             _ => false,
                         };
                         if goes_on {
-                            self.motion = Motion::Intersection {
+                            self.motion = Motion::Intersection(Intersection {
                                 surfaces,
                                 count: 2,
                                 modes,
                                 entered,
-                                branch: other,
-                            };
+                                branch: other == 1,
+                            });
                             return self.log(surfaces[j], EventKind::SlidingStart, before);
                         }
                         // A face slide that returns to surface j is no way out.
@@ -187,12 +189,12 @@ where
                     .map(|i| surfaces[i])
                     .collect();
                 self.motion = if count == 2 {
-                    Motion::Filippov {
+                    Motion::Filippov(Slide {
                         surface: rest[0],
                         alpha: modes[spread(0)],
                         beta: modes[spread(1)],
-                        alpha_side: -1,
-                    }
+                        alpha_side: Side::Negative,
+                    })
                 } else {
                     let mut next = [modes[0]; CORNERS];
                     for (c, m) in next.iter_mut().enumerate().take(1 << (count - 1)) {
@@ -218,23 +220,23 @@ where
                         }
                         None => face.nearest().map_or(0, |(_, b)| b),
                     };
-                    Motion::Intersection {
+                    Motion::Intersection(Intersection {
                         surfaces: kept,
                         count: c,
                         modes: next,
                         entered: corner_without(usize::from(entered), j) as u8,
-                        branch,
-                    }
+                        branch: branch == 1,
+                    })
                 };
                 self.sides[surfaces[j]] = if side == 1 { 1 } else { -1 };
                 return self.log(surfaces[j], EventKind::SlidingEnd, before);
             }
-            Motion::Filippov {
+            Motion::Filippov(Slide {
                 surface,
                 alpha,
                 beta,
                 alpha_side,
-            } => {
+            }) => {
                 // At a located exit both normal components are as accurate as the state: one
                 // within a hundred relative tolerances of zero is that of a two-fold the
                 // integration cannot tell from a pass next to it (near a two-fold the sliding
@@ -250,18 +252,18 @@ where
                 if k == 0 {
                     (surface, alpha, alpha_side)
                 } else {
-                    (surface, beta, -alpha_side)
+                    (surface, beta, alpha_side.opposite())
                 }
             }
-            Motion::Constrained {
+            Motion::Constrained(Contact {
                 surface,
                 mode,
                 direction,
                 ..
-            } => (surface, mode, -direction),
+            }) => (surface, mode, Side::after(direction).opposite()),
         };
         self.motion = Motion::Mode(mode);
-        self.sides[surface] = side;
+        self.sides[surface] = side.as_i8();
         self.log(surface, EventKind::SlidingEnd, before)
     }
 
@@ -277,25 +279,25 @@ where
         let mut surfaces = [0; MAX_SURFACES];
         let mut near = [self.motion.base_mode(); CORNERS];
         let (k, entered) = match self.motion {
-            Motion::Filippov {
+            Motion::Filippov(Slide {
                 surface,
                 alpha,
                 beta,
                 alpha_side,
-            } => {
+            }) => {
                 surfaces[0] = surface;
-                let a = usize::from(alpha_side > 0);
+                let a = usize::from(alpha_side == Side::Positive);
                 near[a] = alpha;
                 near[1 - a] = beta;
                 (1, a)
             }
-            Motion::Intersection {
+            Motion::Intersection(Intersection {
                 surfaces: s,
                 count,
                 modes,
                 entered,
                 ..
-            } => {
+            }) => {
                 surfaces = s;
                 near = modes;
                 (usize::from(count), usize::from(entered))
@@ -355,13 +357,13 @@ where
             };
         };
         let before = self.motion;
-        self.motion = Motion::Intersection {
+        self.motion = Motion::Intersection(Intersection {
             surfaces: joined,
             count: (k + 1) as u8,
             modes,
             entered: spread(entered, near_positive) as u8,
-            branch,
-        };
+            branch: branch == 1,
+        });
         self.sides[j] = d.sign() as i8;
         let _ = self.project(None)?;
         self.log(j, EventKind::SlidingStart, before)?;
@@ -422,12 +424,12 @@ where
             Leave::Slide { j, positive } => {
                 let o = 1 - j;
                 let minus = usize::from(positive) << o;
-                self.motion = Motion::Filippov {
+                self.motion = Motion::Filippov(Slide {
                     surface: surfaces[j],
                     alpha: modes[minus],
                     beta: modes[minus | 1 << j],
-                    alpha_side: -1,
-                };
+                    alpha_side: Side::Negative,
+                });
                 self.sides[surfaces[j]] = -1;
                 self.sides[surfaces[o]] = corner_side(minus, o);
             }

@@ -8,7 +8,8 @@ use crate::error::{Error, Fault};
 use crate::geometry::{gradient, onto_guard};
 use crate::model::{Model, State};
 use crate::motion::Motion;
-use crate::motion::{direction_of, MAX_SURFACES};
+use crate::motion::MAX_SURFACES;
+use crate::motion::{Contact, Intersection, Slide};
 use crate::options::{Method, SlidingMethod};
 use crate::sliding::constrained::contact_velocity;
 use crate::sliding::constrained::ConstrainedStage;
@@ -100,12 +101,12 @@ where
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
                     (a.x, a.f.map(|(f, ())| (f, None)), a.error)
                 }
-                Motion::Filippov {
+                Motion::Filippov(Slide {
                     surface,
                     alpha,
                     beta,
                     alpha_side,
-                } => {
+                }) => {
                     let mut stage = FilippovStage {
                         surface,
                         alpha,
@@ -125,30 +126,30 @@ where
                     };
                     (a.x, end, a.error)
                 }
-                Motion::Intersection {
+                Motion::Intersection(Intersection {
                     surfaces,
                     count,
                     modes,
                     branch,
                     ..
-                } => {
+                }) => {
                     let mut stage = IntersectionStage {
                         surfaces,
                         count,
                         modes,
-                        branch,
+                        branch: u8::from(branch),
                         probe,
                     };
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
                     let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
                     (a.x, end, a.error)
                 }
-                Motion::Constrained {
+                Motion::Constrained(Contact {
                     surface,
                     mode,
                     direction,
                     order,
-                } => {
+                }) => {
                     let mut stage = ConstrainedStage {
                         probe,
                         surface,
@@ -200,7 +201,7 @@ where
             if let Some(resume) = resume_h.take() {
                 h = resume;
             }
-            if let Motion::Intersection { count: 2, .. } = motion {
+            if let Motion::Intersection(Intersection { count: 2, .. }) = motion {
                 h = self.towards_fold(h, motion, t, fold0);
             }
         }
@@ -333,12 +334,12 @@ where
     pub(super) fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Fault> {
         match self.motion {
             Motion::Mode(_) => Ok(false),
-            Motion::Filippov {
+            Motion::Filippov(Slide {
                 surface,
                 alpha,
                 beta,
                 alpha_side,
-            } => {
+            }) => {
                 let mut known = known;
                 let mut moved = false;
                 for _ in 0..2 {
@@ -375,9 +376,9 @@ where
                 }
                 Ok(moved)
             }
-            Motion::Intersection {
+            Motion::Intersection(Intersection {
                 surfaces, count, ..
-            } => {
+            }) => {
                 let k = usize::from(count);
                 let mut moved = false;
                 for _ in 0..2 {
@@ -404,12 +405,12 @@ where
                 }
                 Ok(moved)
             }
-            Motion::Constrained {
+            Motion::Constrained(Contact {
                 surface,
                 mode,
                 direction,
                 order,
-            } => {
+            }) => {
                 let hv = self.surface_here(surface)?;
                 self.x = onto_guard(&mut self.probe, surface, self.t, &self.x, hv);
                 if order == 2 {
@@ -417,8 +418,7 @@ where
                     let (t, x, p) = (self.t, self.x, &mut self.probe);
                     let f = p.field(mode, t, &x)?;
                     let r = p.rate(mode, surface, t, &x, &f)?;
-                    let dir = direction_of(direction);
-                    let c = contact_velocity(p, mode, surface, dir, 2, t, &x, &f)?;
+                    let c = contact_velocity(p, mode, surface, direction, 2, t, &x, &f)?;
                     let dx = c.d * (r / c.along_d);
                     if dx.iter().all(|v| v.is_finite()) {
                         self.x -= dx;

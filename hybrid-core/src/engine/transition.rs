@@ -5,6 +5,7 @@ use super::Engine;
 use crate::error::{ChainLink, Error, Fault, SurfaceRef};
 use crate::event::{Event, EventKind};
 use crate::model::{Direction, Model, Transition};
+use crate::motion::{Intersection, Side, Slide};
 use crate::motion::{Motion, MAX_SURFACES};
 use crate::options::SlidingMethod;
 use crate::stepper::Stepper;
@@ -52,14 +53,14 @@ where
         if let Transition::Switch(next) = transition {
             let motion = self.motion;
             match motion {
-                Motion::Filippov { alpha, .. }
+                Motion::Filippov(Slide { alpha, .. })
                     if self.opt.sliding == SlidingMethod::Filippov
                         && next != alpha
                         && self.enter_intersection(i, d)? =>
                 {
                     return Ok(());
                 }
-                Motion::Intersection { count, .. }
+                Motion::Intersection(Intersection { count, .. })
                     if usize::from(count) < MAX_SURFACES && self.enter_intersection(i, d)? =>
                 {
                     return Ok(());
@@ -67,9 +68,9 @@ where
                 Motion::Mode(_) if next != m && self.enter_intersection(i, d)? => {
                     return Ok(());
                 }
-                Motion::Intersection {
+                Motion::Intersection(Intersection {
                     surfaces, count, ..
-                } => {
+                }) => {
                     let reason = if usize::from(count) < MAX_SURFACES {
                         "a further region surface is reached and the modes beyond it do not \
                          slide back to it"
@@ -101,10 +102,10 @@ where
             }
             let before = self.motion;
             let surface = self.sliding_surface().unwrap_or(i);
-            if let Motion::Filippov { alpha_side, .. } = before {
+            if let Motion::Filippov(Slide { alpha_side, .. }) = before {
                 // Back in α, on α's side of the surface it slid along (on it, in fact):
                 // `settle` decides with the next field whether it crosses or slides again.
-                self.sides[surface] = alpha_side;
+                self.sides[surface] = alpha_side.as_i8();
             }
             self.motion = Motion::Mode(m);
             self.log(surface, EventKind::SlidingEnd, before)?;
@@ -162,12 +163,12 @@ where
             // grazing: it crosses within the event tolerance, as the step saw), `beta` pushing
             // back still makes it a slide, which ends at once if `alpha` does turn back.
             if beta_pushes_back {
-                self.motion = Motion::Filippov {
+                self.motion = Motion::Filippov(Slide {
                     surface: i,
                     alpha,
                     beta,
-                    alpha_side: -s as i8,
-                };
+                    alpha_side: Side::after(d).opposite(),
+                });
                 let _ = self.project(None)?;
                 return self.log(i, EventKind::SlidingStart, before);
             }

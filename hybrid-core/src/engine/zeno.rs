@@ -6,6 +6,7 @@ use crate::error::{Error, Fault, SurfaceRef};
 use crate::event::EventKind;
 use crate::geometry::rate_change;
 use crate::model::{Direction, Model};
+use crate::motion::Contact;
 use crate::motion::Motion;
 use crate::options::SlidingMethod;
 use crate::sliding::constrained::contact_velocity;
@@ -159,12 +160,12 @@ where
         tz: f64,
     ) -> Result<bool, Fault> {
         let (t, x) = (self.t, self.x);
-        let contact = Motion::Constrained {
+        let contact = Motion::Constrained(Contact {
             surface: i,
             mode,
-            direction: d.sign() as i8,
+            direction: d,
             order: 2,
-        };
+        });
         let f = self.probe.field(mode, t, &x)?;
         let Ok(contact_point) = contact_velocity(&mut self.probe, mode, i, d, 2, t, &x, &f) else {
             return Ok(false);

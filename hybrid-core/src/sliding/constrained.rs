@@ -23,7 +23,8 @@ use crate::error::{Error, Fault};
 use crate::eval::{at, Probe};
 use crate::geometry::{impact_direction, rate_change, rate_derivative};
 use crate::model::{Direction, Model, State};
-use crate::motion::{direction_of, Exits, Motion, MAX_SURFACES};
+use crate::motion::Contact;
+use crate::motion::{Exits, Motion, MAX_SURFACES};
 use crate::stepper::Rhs;
 
 /// A contact's velocity at a point, with what its projection and exit need.
@@ -55,13 +56,8 @@ pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let motion = Motion::Constrained {
-        surface,
-        mode,
-        direction: direction.sign() as i8,
-        order,
-    };
-    let no_direction = || Error::NonFiniteField(at(probe.model, t, &motion, x));
+    let model = probe.model;
+    let no_direction = || no_contact_direction(model, surface, mode, direction, order, t, x);
     let d = impact_direction(probe, mode, surface, direction, order, t, (x, f))?
         .ok_or_else(no_direction)?;
     let (push, along_d) = if order == 2 {
@@ -86,11 +82,36 @@ where
     }
 }
 
+/// The error of a contact whose velocity is not finite (or whose impact direction is
+/// undefined) at `(t, x)`: off the hot path.
+#[cold]
+#[inline(never)]
+fn no_contact_direction<Md, const N: usize, const S: usize>(
+    model: &Md,
+    surface: usize,
+    mode: Md::Mode,
+    direction: Direction,
+    order: u8,
+    t: f64,
+    x: &State<N>,
+) -> Error
+where
+    Md: Model<N, S>,
+{
+    let motion = Motion::Constrained(Contact {
+        surface,
+        mode,
+        direction,
+        order,
+    });
+    Error::NonFiniteField(at(model, t, &motion, x))
+}
+
 /// The exit values `[direction · push, +∞, …]` of a contact whose free field presses into its
 /// guard at `push` (`D_f r` or `r_f`).
-pub(crate) fn contact_exits(direction: i8, push: f64) -> Exits {
+pub(crate) fn contact_exits(direction: Direction, push: f64) -> Exits {
     let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
-    e[0] = f64::from(direction) * push;
+    e[0] = direction.sign() * push;
     e
 }
 
@@ -102,7 +123,7 @@ pub(crate) fn contact_eval<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     surface: usize,
     mode: Md::Mode,
-    direction: i8,
+    direction: Direction,
     order: u8,
     t: f64,
     x: &State<N>,
@@ -111,8 +132,7 @@ where
     Md: Model<N, S>,
 {
     let f = probe.field(mode, t, x)?;
-    let d = direction_of(direction);
-    let c = contact_velocity(probe, mode, surface, d, order, t, x, &f)?;
+    let c = contact_velocity(probe, mode, surface, direction, order, t, x, &f)?;
     Ok((c.v, contact_exits(direction, c.push)))
 }
 
@@ -124,7 +144,7 @@ where
     pub probe: &'a mut Probe<'m, Md, N, S>,
     pub surface: usize,
     pub mode: Md::Mode,
-    pub direction: i8,
+    pub direction: Direction,
     pub order: u8,
 }
 

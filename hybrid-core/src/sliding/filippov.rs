@@ -14,6 +14,7 @@ use crate::eval::{all_finite, at, non_finite_surface, Probe};
 use crate::geometry::gradient;
 use crate::model::{Model, State};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
+use crate::motion::{Side, Slide};
 use crate::stepper::Rhs;
 
 /// What the driver keeps of a Filippov point: the normal components (the exit values) and the
@@ -38,7 +39,7 @@ pub(crate) fn filippov_stage<Md, const N: usize, const S: usize>(
     surface: usize,
     alpha: Md::Mode,
     beta: Md::Mode,
-    alpha_side: i8,
+    alpha_side: Side,
     t: f64,
     x: &State<N>,
 ) -> Result<(State<N>, FilippovEnd<N>), Fault>
@@ -70,7 +71,7 @@ pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     surface: usize,
     alpha: Md::Mode,
     beta: Md::Mode,
-    alpha_side: i8,
+    alpha_side: Side,
     t: f64,
     x: &State<N>,
 ) -> Result<(State<N>, FilippovEnd<N>), Fault>
@@ -78,12 +79,12 @@ where
     Md: Model<N, S>,
 {
     let (v, end) = filippov_stage(probe, surface, alpha, beta, alpha_side, t, x)?;
-    let motion = Motion::Filippov {
+    let motion = Motion::Filippov(Slide {
         surface,
         alpha,
         beta,
         alpha_side,
-    };
+    });
     match end.na_error(probe.model, surface, &motion, t, x) {
         None => Ok((v, end)),
         Some(e) => Err(Fault::from(e)),
@@ -125,19 +126,19 @@ fn filippov_error<Md, const N: usize, const S: usize>(
     surface: usize,
     alpha: Md::Mode,
     beta: Md::Mode,
-    alpha_side: i8,
+    alpha_side: Side,
     t: f64,
     x: &State<N>,
 ) -> Error
 where
     Md: Model<N, S>,
 {
-    let motion = Motion::Filippov {
+    let motion = Motion::Filippov(Slide {
         surface,
         alpha,
         beta,
         alpha_side,
-    };
+    });
     let here = at(probe.model, t, &motion, x);
     match two_fold(probe, surface, alpha, beta, t, x, TWO_FOLD) {
         Ok(true) => Error::TwoFold {
@@ -175,8 +176,8 @@ where
 }
 
 /// The exit values `[−s fαn, s fβn, +∞, +∞]` of Filippov sliding from an evaluated point.
-pub(crate) fn filippov_exits<const N: usize>(alpha_side: i8, p: &FilippovEnd<N>) -> Exits {
-    let s = f64::from(alpha_side);
+pub(crate) fn filippov_exits<const N: usize>(alpha_side: Side, p: &FilippovEnd<N>) -> Exits {
+    let s = alpha_side.sign();
     let mut e = [f64::INFINITY; 2 * MAX_SURFACES];
     (e[0], e[1]) = (-s * p.na, s * p.nb);
     e
@@ -193,7 +194,7 @@ where
     pub surface: usize,
     pub alpha: Md::Mode,
     pub beta: Md::Mode,
-    pub alpha_side: i8,
+    pub alpha_side: Side,
 }
 
 impl<Md, const N: usize, const S: usize> Rhs<N> for FilippovStage<'_, '_, Md, N, S>

@@ -37,6 +37,7 @@
 use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::eval::{at, Probe};
 use crate::model::{Model, State};
+use crate::motion::Intersection;
 use crate::motion::Motion;
 use crate::motion::{corner_side, Exits, CORNERS, MAX_SURFACES};
 use crate::stepper::Rhs;
@@ -555,13 +556,13 @@ where
     if v.iter().all(|c| c.is_finite()) {
         Ok((v, e))
     } else {
-        let motion = Motion::Intersection {
+        let motion = Motion::Intersection(Intersection {
             surfaces: *surfaces,
             count,
             modes: *modes,
             entered: 0,
-            branch,
-        };
+            branch: branch == 1,
+        });
         Err(Fault::from(Error::NonFiniteField(at(
             probe.model,
             t,

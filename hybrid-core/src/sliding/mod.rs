@@ -14,6 +14,7 @@ use crate::error::Fault;
 use crate::eval::Probe;
 use crate::geometry::rate_change;
 use crate::model::{Model, State};
+use crate::motion::{Contact, Intersection, Slide};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
 
 /// What the driver keeps of the last evaluation of a sliding velocity in a step, so that the
@@ -41,31 +42,32 @@ where
 {
     match motion {
         Motion::Mode(m) => Ok((probe.field(m, t, x)?, None)),
-        Motion::Filippov {
+        Motion::Filippov(Slide {
             surface,
             alpha,
             beta,
             alpha_side,
-        } => {
+        }) => {
             let (v, end) = filippov_eval(probe, surface, alpha, beta, alpha_side, t, x)?;
             Ok((v, Some(StageEnd::Filippov(end))))
         }
-        Motion::Intersection {
+        Motion::Intersection(Intersection {
             surfaces,
             count,
             modes,
             branch,
             ..
-        } => {
-            let (v, exits) = intersection_eval(probe, &surfaces, count, &modes, branch, t, x)?;
+        }) => {
+            let (v, exits) =
+                intersection_eval(probe, &surfaces, count, &modes, u8::from(branch), t, x)?;
             Ok((v, Some(StageEnd::Intersection(exits))))
         }
-        Motion::Constrained {
+        Motion::Constrained(Contact {
             surface,
             mode,
             direction,
             order,
-        } => {
+        }) => {
             let (v, exits) = contact_eval(probe, surface, mode, direction, order, t, x)?;
             Ok((v, Some(StageEnd::Contact(exits))))
         }
@@ -94,11 +96,11 @@ pub(crate) fn known_exits<M, const N: usize>(
     point: Option<&StageEnd<N>>,
 ) -> Option<Exits> {
     match (motion, point) {
-        (Motion::Filippov { alpha_side, .. }, Some(StageEnd::Filippov(p))) => {
+        (Motion::Filippov(Slide { alpha_side, .. }), Some(StageEnd::Filippov(p))) => {
             Some(filippov_exits(alpha_side, p))
         }
-        (Motion::Intersection { .. }, Some(StageEnd::Intersection(e)))
-        | (Motion::Constrained { .. }, Some(StageEnd::Contact(e))) => Some(*e),
+        (Motion::Intersection(Intersection { .. }), Some(StageEnd::Intersection(e)))
+        | (Motion::Constrained(Contact { .. }), Some(StageEnd::Contact(e))) => Some(*e),
         _ => None,
     }
 }
@@ -136,28 +138,28 @@ where
 {
     match motion {
         Motion::Mode(_) => Ok([f64::INFINITY; 2 * MAX_SURFACES]),
-        Motion::Intersection {
+        Motion::Intersection(Intersection {
             surfaces,
             count,
             modes,
             branch,
             ..
-        } => Ok(intersection_eval(probe, &surfaces, count, &modes, branch, t, x)?.1),
-        Motion::Filippov {
+        }) => Ok(intersection_eval(probe, &surfaces, count, &modes, u8::from(branch), t, x)?.1),
+        Motion::Filippov(Slide {
             surface,
             alpha,
             beta,
             alpha_side,
-        } => {
+        }) => {
             let (_, end) = filippov_eval(probe, surface, alpha, beta, alpha_side, t, x)?;
             Ok(filippov_exits(alpha_side, &end))
         }
-        Motion::Constrained {
+        Motion::Constrained(Contact {
             surface,
             mode,
             direction,
             order,
-        } => {
+        }) => {
             let f = probe.field(mode, t, x)?;
             let r = if order == 2 {
                 rate_change(probe, mode, surface, t, x, &f)?
