@@ -536,14 +536,16 @@ fn naive_switching_applies_every_crossing_of_a_step() {
 }
 
 #[test]
-fn the_seed_algorithm_sees_other_surfaces_while_sliding() {
+fn the_seed_algorithm_stops_with_a_typed_error_where_a_second_surface_holds() {
     // Sliding on y with the seed's Algorithm 1, the state reaches x = 0 (t = 2): the crossing
-    // takes effect at the end of that sliding step instead of being missed, and both surfaces
-    // hold the state to within the algorithm's step. (The algorithm slides on one surface at a
-    // time, so from then on it alternates between them: an event per step.)
+    // takes effect at the end of that sliding step instead of being missed. The relays then
+    // hold the state on both surfaces, which the algorithm cannot follow (it slides on one
+    // surface at a time; alternating between them is no solution: on four friction contacts
+    // it drifted the masses to −14..−24 where they stick at 2..3), so the run ends with a
+    // typed error there, the trajectory up to it still on y.
     let r = Relays::default();
     let step = 1e-3;
-    let traj = simulate(
+    let failure = simulate(
         &r,
         RelaysMode::PP,
         0.0,
@@ -551,9 +553,21 @@ fn the_seed_algorithm_sees_other_surfaces_while_sliding() {
         3.0,
         &Options::seed_algorithm(step, 20),
     )
-    .unwrap();
-    assert!(traj.last.x[0].abs() < 2.0 * step && traj.last.x[1].abs() < 2.0 * step);
-    assert!(traj.events.len() > 900, "{:?}", traj.stats);
+    .unwrap_err();
+    match &failure.error {
+        Error::IntersectionSliding { surfaces, at, .. } => {
+            let indices: Vec<usize> = surfaces.iter().map(|s| s.index).collect();
+            assert_eq!(indices, [0, 1]);
+            // x = 2 − t reaches 0 at t = 2, noticed at the end of the step past it.
+            assert!(at.t >= 2.0 && at.t <= 2.0 + 2.0 * step, "{at}");
+        }
+        e => panic!("{e}"),
+    }
+    let last = &failure.trajectory.last;
+    assert!(
+        last.x[0].abs() < 2.0 * step && last.x[1].abs() < 2.0 * step,
+        "{last:?}"
+    );
 }
 
 hybrid::model! {

@@ -31,8 +31,11 @@ pub enum SlidingMethod {
     /// binary-search the segment between the two predictions for the surface, `halvings` times.
     /// Sliding ends when the two predictions no longer straddle the surface. Crossings of
     /// other surfaces take effect at the end of the sliding step in which they happen (the
-    /// algorithm has no dense output to locate them); it slides on one surface at a time, so
-    /// on an intersection it alternates between the surfaces, an event per step.
+    /// algorithm has no dense output to locate them). It slides on one surface at a time:
+    /// where sliding reaches a second region surface whose modes push back into it (the state
+    /// would slide on their intersection), the run ends with
+    /// [`Error::IntersectionSliding`] rather than alternate between the surfaces, which drifts
+    /// off the intersection.
     SeedBisection {
         /// The step `ΔT` along the surface.
         step: f64,

@@ -68,6 +68,21 @@ where
                 Motion::Mode(_) if next != m && self.enter_intersection(i, d)? => {
                     return Ok(());
                 }
+                Motion::Filippov(Slide { surface, alpha, .. })
+                    if matches!(self.opt.sliding, SlidingMethod::SeedBisection { .. })
+                        && surface != i
+                        && next != alpha
+                        && self.pushes_back(next, i, d)? =>
+                {
+                    // Sliding on one surface, the state reaches a second one that holds it
+                    // too: the algorithm cannot slide on both, and alternating between them
+                    // drifts off the intersection.
+                    let mut both = [surface, i];
+                    both.sort_unstable();
+                    let reason = "the seed's algorithm slides on one surface at a time, and a \
+                                  second region surface is reached whose modes push back into it";
+                    return Err(Fault::from(self.intersection_sliding(&both, reason)));
+                }
                 Motion::Intersection(Intersection {
                     surfaces, count, ..
                 }) => {
@@ -154,10 +169,7 @@ where
             return Ok(());
         }
         if self.opt.sliding != SlidingMethod::Off {
-            let s = d.sign();
-            let beta_pushes_back = self
-                .contact(beta, i)?
-                .is_some_and(|(dir, _)| dir.sign() * s < 0.0);
+            let beta_pushes_back = self.pushes_back(beta, i, d)?;
             // `alpha` reached the surface moving in `d`: `settle` found it so (`contact`), or
             // the step saw it cross. Where its normal component points back (a rounding of a
             // grazing: it crosses within the event tolerance, as the step saw), `beta` pushing
@@ -175,6 +187,14 @@ where
         }
         self.motion = Motion::Mode(beta);
         self.log(i, EventKind::Crossing, before)
+    }
+
+    /// Whether the field of `beta`, across region surface `i` reached moving in `d`, pushes
+    /// back into the surface at the current point (against `d`).
+    fn pushes_back(&mut self, beta: Md::Mode, i: usize, d: Direction) -> Result<bool, Fault> {
+        Ok(self
+            .contact(beta, i)?
+            .is_some_and(|(dir, _)| dir.sign() * d.sign() < 0.0))
     }
 
     /// On region surface `i`, mode `m` moves into its own region (direction `d`, no
