@@ -51,6 +51,7 @@ pub use hybrid_core::*;
 /// | `surface name = expr;` | a switching function `h(t, x)`; `Model::NAME` is its index |
 /// | `mode Name { ... }` | a mode: a variant of the generated enum `ModelMode` |
 /// | `mode Name where s < 0, r > 0 { ... }` | a region mode: active where the signs of the named surfaces are as given (`,` or `&&` between conditions); crossing one of them switches to the region mode on the other side, and the engine slides along the surface when both fields push into it |
+/// | `let pat = expr;` | a binding every mode shares (a spring force written once): each mode's body, each jump's guard, reset and impact block and each `zeno` reset sees it as its own first `let` (after the parameters and states; a mode's own `let` may shadow it). Surfaces do not see it. Doc comments only |
 /// | `crate = path;` | the path the generated code names this crate by (`::hybrid` without it), for a dependency renamed in `Cargo.toml` (`crate = ::sim;`) or a re-export (`crate = ::my_lib::hybrid;`) |
 ///
 /// Inside a mode:

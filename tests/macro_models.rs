@@ -296,3 +296,131 @@ fn generated_items_are_usable() {
         hybrid::Error::NonFiniteParameter { name: "g", .. }
     ));
 }
+
+hybrid::model! {
+    /// `hybrid_models::two_contacts` with the spring forces written once, as model-level
+    /// `let`s that every mode shares.
+    model TwoContactsShared {
+        param k1: f64 = 1.0;
+        param k12: f64 = 0.5;
+        param k2: f64 = 0.8;
+        param f1: f64 = 0.6;
+        param f2: f64 = 0.9;
+        param vb: f64 = 0.3;
+        state x1, v1, x2, v2;
+        surface slip1 = v1 - vb;
+        surface slip2 = v2 - vb;
+        let spring1 = -k1 * x1 + k12 * (x2 - x1);
+        let spring2 = -k2 * x2 - k12 * (x2 - x1);
+        mode BehindBehind where slip1 < 0, slip2 < 0 {
+            d(x1) = v1; d(v1) = spring1 + f1;
+            d(x2) = v2; d(v2) = spring2 + f2;
+        }
+        mode AheadBehind where slip1 > 0, slip2 < 0 {
+            d(x1) = v1; d(v1) = spring1 - f1;
+            d(x2) = v2; d(v2) = spring2 + f2;
+        }
+        mode BehindAhead where slip1 < 0, slip2 > 0 {
+            d(x1) = v1; d(v1) = spring1 + f1;
+            d(x2) = v2; d(v2) = spring2 - f2;
+        }
+        mode AheadAhead where slip1 > 0, slip2 > 0 {
+            d(x1) = v1; d(v1) = spring1 - f1;
+            d(x2) = v2; d(v2) = spring2 - f2;
+        }
+    }
+}
+
+/// Model-level `let`s are the modes' own: with the trait's default sliding velocity the model
+/// that shares its spring forces runs bit-identically to the one that writes them out in every
+/// mode (the same operations in the same order), through both masses sticking at once; with
+/// the macro's symbolic velocities it agrees to rounding.
+#[test]
+fn shared_lets_are_every_modes_own() {
+    use models::two_contacts::{TwoContacts, TwoContactsMode};
+    let x0 = TwoContacts::state(0.0, 0.0, 0.0, 0.0);
+    let a = run(
+        &DefaultVelocity(TwoContacts::default()),
+        TwoContactsMode::BehindBehind,
+        x0,
+        3.0,
+    );
+    let b = run(
+        &DefaultVelocity(TwoContactsShared::default()),
+        TwoContactsSharedMode::BehindBehind,
+        x0,
+        3.0,
+    );
+    assert!(a.events.iter().any(|e| e.after.codimension() == 2));
+    assert_identical(&a, &b);
+    let c = run(
+        &TwoContactsShared::default(),
+        TwoContactsSharedMode::BehindBehind,
+        x0,
+        3.0,
+    );
+    assert_close(&a, &c, 1e-12);
+}
+
+hybrid::model! {
+    /// A ball that bounces with restitution `e` while it hits the floor faster than `vmin`,
+    /// and comes to rest on the first slower impact. The impact speed is a model-level `let`
+    /// that the guards and the reset read.
+    model SlowingBall {
+        param g: f64 = 9.81;
+        param e: f64 = 0.5;
+        param vmin: f64 = 1.5;
+        state height, velocity;
+        surface floor = height;
+        let impact = -velocity;
+        mode Flight {
+            d(height) = velocity;
+            d(velocity) = -g;
+            on floor falling if impact > vmin => Flight { velocity = e * impact; }
+            on floor falling => Rest { height = 0.0; velocity = 0.0; }
+        }
+        mode Rest {
+            d(height) = 0.0;
+            d(velocity) = 0.0;
+        }
+    }
+}
+
+/// Dropped from `h₀`, the ball hits at `v₀ = √(2 g h₀)`, `eᵏ v₀` at impact `k`, flying
+/// `2 eᵏ v₀ / g` after it. With `v₀ = 4`, `e = ½`, `vmin = 1.5` it bounces at 4 and 2 and
+/// comes to rest at the impact at speed 1: the impacts are at `v₀/g = 4/g`, `4/g + 2·2/g`
+/// and `8/g + 2·1/g = 10/g`.
+#[test]
+fn a_shared_let_reaches_the_guards_and_resets() {
+    let ball = SlowingBall::default();
+    let v0: f64 = 4.0;
+    let h0 = v0 * v0 / (2.0 * ball.g);
+    let opts = Options::default().rtol(1e-12).atol(1e-12);
+    let traj = simulate(
+        &ball,
+        SlowingBallMode::Flight,
+        0.0,
+        SlowingBall::state(h0, 0.0),
+        2.0,
+        &opts,
+    )
+    .unwrap();
+    let jumps: Vec<(f64, String)> = traj
+        .events_of(hybrid::EventKind::Jump)
+        .map(|e| (e.t, e.after.to_string()))
+        .collect();
+    assert_eq!(jumps.len(), 3, "{jumps:?}");
+    let g = ball.g;
+    for ((t, after), (t_exact, mode)) in
+        jumps
+            .iter()
+            .zip([(4.0 / g, "Flight"), (8.0 / g, "Flight"), (10.0 / g, "Rest")])
+    {
+        assert!((t - t_exact).abs() < 1e-9, "{t} vs {t_exact}");
+        assert_eq!(after, mode);
+    }
+    // The bounce after the first impact leaves at e·v₀ = 2 (the reset read the shared let).
+    let first = traj.events_of(hybrid::EventKind::Jump).next().unwrap();
+    assert!((first.x[1] - 2.0).abs() < 1e-9, "{}", first.x);
+    assert_eq!(traj.last.x, SlowingBall::state(0.0, 0.0));
+}

@@ -65,6 +65,7 @@ pub enum BodyItem {
 }
 
 /// `let pat = expr;`
+#[derive(Clone)]
 pub struct Binding {
     pub pat: Pat,
     pub expr: Expr,

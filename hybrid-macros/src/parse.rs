@@ -8,6 +8,7 @@
 //!           | "state" Ident ("," Ident)* ","? ";"
 //!           | "surface" Ident "=" Expr ";"
 //!           | "mode" Ident ("where" cond (("," | "&&") cond)*)? "{" body* "}"
+//!           | "let" Pat "=" Expr ";"
 //! cond     := Ident ("<" | ">") "0"
 //! body     := "let" Pat "=" Expr ";"
 //!           | "d" "(" Ident ")" "=" Expr ";"
@@ -15,6 +16,10 @@
 //!           | "zeno" Ident "=>" Ident "{" reset* "}"
 //! reset    := "let" Pat "=" Expr ";" | Ident "=" Expr ";"
 //! ```
+//!
+//! A model-level `let` is shared by every mode: [`share_bindings`] puts the model's `let`s, in
+//! their order, in front of every mode's body, every reset and impact block and every guard,
+//! so that the checks and the code generation see them as the mode's own.
 
 use crate::ast::*;
 use syn::parse::{Parse, ParseStream};
@@ -45,6 +50,7 @@ impl Parse for ModelDef {
         let name: Ident = input.parse()?;
         let content;
         braced!(content in input);
+        let mut shared = Vec::new();
         let mut def = ModelDef {
             attrs,
             vis,
@@ -56,19 +62,28 @@ impl Parse for ModelDef {
             krate: None,
         };
         while !content.is_empty() {
-            parse_item(&content, &mut def)?;
+            parse_item(&content, &mut def, &mut shared)?;
         }
         if !input.is_empty() {
             return Err(input.error("a `model!` block holds exactly one model"));
         }
+        share_bindings(&mut def, &shared);
         Ok(def)
     }
 }
 
-fn parse_item(input: ParseStream, def: &mut ModelDef) -> Result<()> {
+fn parse_item(input: ParseStream, def: &mut ModelDef, shared: &mut Vec<Binding>) -> Result<()> {
     let attrs = input.call(Attribute::parse_outer)?;
     let look = input.lookahead1();
-    if look.peek(Token![crate]) {
+    if look.peek(Token![let]) {
+        if let Some(attr) = attrs.iter().find(|a| !a.path().is_ident("doc")) {
+            return Err(Error::new_spanned(
+                attr,
+                "a model-level `let` takes only doc comments",
+            ));
+        }
+        shared.push(parse_binding(input)?);
+    } else if look.peek(Token![crate]) {
         let keyword = input.parse::<Token![crate]>()?;
         input.parse::<Token![=]>()?;
         let path = input.call(syn::Path::parse_mod_style)?;
@@ -162,6 +177,46 @@ fn parse_item(input: ParseStream, def: &mut ModelDef) -> Result<()> {
         return Err(look.error());
     }
     Ok(())
+}
+
+/// The model-level `let`s `shared`, in front of every mode's body, reset, impact block and
+/// guard: each sees them as its own first bindings (after the parameters and states, before
+/// its own `let`s, which may shadow them).
+fn share_bindings(def: &mut ModelDef, shared: &[Binding]) {
+    if shared.is_empty() {
+        return;
+    }
+    let resets = || shared.iter().cloned().map(ResetItem::Let);
+    for mode in &mut def.modes {
+        let own = std::mem::take(&mut mode.body);
+        mode.body = shared
+            .iter()
+            .cloned()
+            .map(BodyItem::Let)
+            .chain(own)
+            .collect();
+        for item in &mut mode.body {
+            match item {
+                BodyItem::Jump(jump) => {
+                    jump.resets = resets().chain(jump.resets.drain(..)).collect();
+                    if let Some(impact) = &mut jump.impact {
+                        impact.items = resets().chain(impact.items.drain(..)).collect();
+                    }
+                    if let Some(guard) = &mut jump.guard {
+                        let lets = shared.iter().map(|b| {
+                            let (pat, expr) = (&b.pat, &b.expr);
+                            quote::quote! { let #pat = #expr; }
+                        });
+                        *guard = syn::parse_quote! {{ #(#lets)* #guard }};
+                    }
+                }
+                BodyItem::Zeno(zeno) => {
+                    zeno.resets = resets().chain(zeno.resets.drain(..)).collect();
+                }
+                BodyItem::Let(_) | BodyItem::Derivative { .. } => {}
+            }
+        }
+    }
 }
 
 fn parse_condition(input: ParseStream) -> Result<Condition> {
