@@ -60,6 +60,7 @@ pub use hybrid_core::*;
 /// |---|---|
 /// | `let pat = expr;` | a local binding, visible to the items after it |
 /// | `d(state) = expr;` | the derivative of `state` (every state exactly once) |
+/// | `sign(surface)` in an expression | `±1.0` by the side of `surface`, which becomes a *switch*: the mode stands for every sign pattern of its switches, and the generated mode type carries their sides (below). Only declared surfaces, only inside modes; a switch cannot also bound a region mode (`where`) or guard a jump |
 /// | `on surface rising => Target { state = expr; ... }` | a guarded jump when `surface` crosses zero upwards (`falling`, `either`), optionally `on surface falling if condition => ...`; the assignments are simultaneous (right-hand sides see the state before the jump) and unassigned states keep their values; the first jump whose direction and condition hold fires |
 /// | `on surface falling => Target { ... } impact { state = expr; ... }` | the jump's impact direction `d` (components not given are 0, only the direction matters): the contact that follows inelastic impacts moves with `f + μ d` ([`Model::impact_direction`]); without it, a reset that assigns one state acts along that state (every column of its `DR − I` does), and for other resets the engine takes the column of `DR − I` that moves the guard most. When no jump's guard holds at a contact state, the first jump in that direction with an impact direction gives it |
 /// | `zeno surface => Target { ... }` | how to continue when jumps on `surface` accumulate (Zeno): the mode and the state past the accumulation point |
@@ -77,6 +78,12 @@ pub use hybrid_core::*;
 /// `Debug`, `PartialEq`, `Default`), `enum NameMode` (`Clone`, `Copy`, `Debug`, `Display`,
 /// `PartialEq`, `Eq`, `Hash`), the index constants, `STATE_NAMES`, `SURFACE_NAMES`, `MODES`,
 /// `Name::state(..)`, `Name::mode_at(t, x)` for region models, and
+/// `impl hybrid::Model<N, S> for Name`. With switches (`sign(s)`), `Model::Mode` is
+/// `struct NameSwitched { pub mode: NameMode, .. }`, the declared mode with the side of every
+/// switch (`side(s)`, `with_side(s, side)`, `Debug` as `Mode[s+ r-]`), `Name::SWITCHES`
+/// lists the switches and `Name::start(&self, mode, t, x)` gives the mode with each switch on
+/// the side of its surface at `(t, x)`; a crossing of a switch flips its side (in every mode), a
+/// jump takes each switch's side from the state after the reset. The Model implementation is
 /// `impl hybrid::Model<N, S> for Name` as straight-line code: a `match` on the mode, the user's
 /// expressions inline, no allocation, no `dyn`. `surface_rate` is generated exactly by
 /// differentiating each surface's expression along the flow (`+ − * /`, `sin`, `cos`, `tan`,

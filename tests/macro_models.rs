@@ -424,3 +424,170 @@ fn a_shared_let_reaches_the_guards_and_resets() {
     assert!((first.x[1] - 2.0).abs() < 1e-9, "{}", first.x);
     assert_eq!(traj.last.x, SlowingBall::state(0.0, 0.0));
 }
+
+hybrid::model! {
+    /// `hybrid_models::two_contacts` as one mode with two independent switches: each
+    /// friction force is `−Fᵢ sign(sᵢ)`, so the four sign patterns need no four modes.
+    model TwoContactsSigned {
+        param k1: f64 = 1.0;
+        param k12: f64 = 0.5;
+        param k2: f64 = 0.8;
+        param f1: f64 = 0.6;
+        param f2: f64 = 0.9;
+        param vb: f64 = 0.3;
+        state x1, v1, x2, v2;
+        surface slip1 = v1 - vb;
+        surface slip2 = v2 - vb;
+        let spring1 = -k1 * x1 + k12 * (x2 - x1);
+        let spring2 = -k2 * x2 - k12 * (x2 - x1);
+        mode Belt {
+            d(x1) = v1; d(v1) = spring1 - f1 * sign(slip1);
+            d(x2) = v2; d(v2) = spring2 - f2 * sign(slip2);
+        }
+    }
+}
+
+/// The four modes of `two_contacts` by their sign patterns, as `TwoContactsSigned` shows
+/// them.
+fn signed_names(text: &str) -> String {
+    [
+        ("BehindBehind", "Belt[slip1- slip2-]"),
+        ("AheadBehind", "Belt[slip1+ slip2-]"),
+        ("BehindAhead", "Belt[slip1- slip2+]"),
+        ("AheadAhead", "Belt[slip1+ slip2+]"),
+    ]
+    .iter()
+    .fold(text.to_string(), |t, (a, b)| t.replace(a, b))
+}
+
+/// Switches are the regions of their sign patterns: the model with `sign(sᵢ)` runs
+/// bit-identically to the one that declares the four modes (the same field values: `a − F·(±1)`
+/// is `a ∓ F` exactly), through both masses sticking at once, with the same motions by name.
+#[test]
+fn sign_switches_are_the_regions_of_their_sign_patterns() {
+    use models::two_contacts::{TwoContacts, TwoContactsMode};
+    let x0 = TwoContacts::state(0.0, 0.0, 0.0, 0.0);
+    let a = run(
+        &DefaultVelocity(TwoContacts::default()),
+        TwoContactsMode::BehindBehind,
+        x0,
+        3.0,
+    );
+    let signed = TwoContactsSigned::default();
+    let start = signed.start(TwoContactsSignedMode::Belt, 0.0, &x0);
+    assert_eq!(format!("{start:?}"), "Belt[slip1- slip2-]");
+    let b = run(&DefaultVelocity(signed), start, x0, 3.0);
+    assert!(a.events.iter().any(|e| e.after.codimension() == 2));
+    assert_eq!(a.steps.len(), b.steps.len());
+    for (sa, sb) in a.steps.iter().zip(&b.steps) {
+        assert_eq!(
+            (sa.t.to_bits(), sa.x.map(f64::to_bits)),
+            (sb.t.to_bits(), sb.x.map(f64::to_bits))
+        );
+        assert_eq!(signed_names(&sa.motion.to_string()), sb.motion.to_string());
+    }
+    assert_eq!(a.events.len(), b.events.len());
+    for (ea, eb) in a.events.iter().zip(&b.events) {
+        assert_eq!(
+            (ea.kind, ea.surface, ea.t.to_bits()),
+            (eb.kind, eb.surface, eb.t.to_bits())
+        );
+        assert_eq!(ea.x.map(f64::to_bits), eb.x.map(f64::to_bits));
+        assert_eq!(signed_names(&ea.after.to_string()), eb.after.to_string());
+    }
+    assert_eq!(a.stats, b.stats);
+}
+
+hybrid::model! {
+    /// A relay against a bounded disturbance: `x' = −sign(x) + a sin t`, `|a| < 1`.
+    model DisturbedRelay {
+        param a: f64 = 0.5;
+        state x;
+        surface s = x;
+        mode Relay {
+            d(x) = -sign(s) + a * t.sin();
+        }
+    }
+}
+
+/// From `x = 1` the relay pulls down, `x = 1 − t + a (1 − cos t)`, to `x = 0` at the root
+/// `t*` of `1 + a − t − a cos t` (found by bisection here), and holds it there ever after
+/// (the disturbance never exceeds the relay), with one sliding start and no other event.
+#[test]
+fn a_sign_switch_slides_where_the_relay_holds() {
+    let m = DisturbedRelay::default();
+    let x0 = DisturbedRelay::state(1.0);
+    let mode = m.start(DisturbedRelayMode::Relay, 0.0, &x0);
+    assert_eq!(format!("{mode:?}"), "Relay[s+]");
+    assert_eq!(mode.to_string(), "Relay[s+]");
+    assert_eq!(mode.side(DisturbedRelay::S), Some(hybrid::Side::Positive));
+    let opts = Options::default().rtol(1e-12).atol(1e-12);
+    let traj = simulate(&m, mode, 0.0, x0, 20.0, &opts).unwrap();
+    let reach = |t: f64| 1.0 + m.a - t - m.a * t.cos();
+    let (mut lo, mut hi) = (0.0, 3.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if reach(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert_eq!(traj.events.len(), 1, "{:?}", traj.events);
+    let e = &traj.events[0];
+    assert_eq!(e.kind, hybrid::EventKind::SlidingStart);
+    assert!((e.t - lo).abs() < 1e-9, "{} vs {lo}", e.t);
+    assert_eq!(e.after.to_string(), "sliding(Relay[s+]|Relay[s-] on 0)");
+    for s in traj.steps.iter().filter(|s| s.t > lo + 1e-9) {
+        assert!(s.x[0].abs() < 1e-12, "{s:?}");
+    }
+}
+
+hybrid::model! {
+    /// Four decoupled relays `xᵢ' = −sign(xᵢ) + cᵢ`.
+    model FourRelays {
+        state x0, x1, x2, x3;
+        surface s0 = x0;
+        surface s1 = x1;
+        surface s2 = x2;
+        surface s3 = x3;
+        mode Relays {
+            d(x0) = -sign(s0) + 0.1;
+            d(x1) = -sign(s1) - 0.2;
+            d(x2) = -sign(s2) + 0.3;
+            d(x3) = -sign(s3) - 0.4;
+        }
+    }
+}
+
+/// The relays reach their surfaces at `xᵢ(0)/(1 − cᵢ)` (from above) and hold them. Sliding on
+/// three surfaces at once is the engine's limit today: where the fourth relay reaches its
+/// surface the run ends with a typed error at that time, naming the surfaces, not with a
+/// wrong answer.
+#[test]
+fn four_sign_switches_holding_at_once_are_a_typed_error() {
+    let m = FourRelays;
+    let x0 = FourRelays::state(1.0, 1.0, 1.0, 1.0);
+    let mode = m.start(FourRelaysMode::Relays, 0.0, &x0);
+    let failure = simulate(&m, mode, 0.0, x0, 5.0, &Options::default()).unwrap_err();
+    let reached = [1.0 / 0.9, 1.0 / 1.2, 1.0 / 0.7, 1.0 / 1.4];
+    let last = reached.iter().copied().fold(0.0, f64::max);
+    match &failure.error {
+        hybrid::Error::IntersectionSliding { surfaces, at, .. } => {
+            assert_eq!(surfaces.len(), 3, "{}", failure.error);
+            assert!((at.t - last).abs() < 1e-8, "{} vs {last}", at.t);
+        }
+        e => panic!("{e}"),
+    }
+    let starts: Vec<f64> = failure
+        .trajectory
+        .events_of(hybrid::EventKind::SlidingStart)
+        .map(|e| e.t)
+        .collect();
+    let mut expected = reached.to_vec();
+    expected.sort_by(f64::total_cmp);
+    assert_eq!(starts.len(), 3, "{starts:?}");
+    for (t, t_exact) in starts.iter().zip(&expected) {
+        assert!((t - t_exact).abs() < 1e-8, "{t} vs {t_exact}");
+    }
+}

@@ -14,6 +14,9 @@ pub struct ModelDef {
     pub modes: Vec<ModeDef>,
     /// The path of the `hybrid` crate from a `crate = path;` item (`::hybrid` without one).
     pub krate: Option<syn::Path>,
+    /// The switches: indices of the surfaces the modes read by `sign(..)`, increasing
+    /// ([`crate::switches`]).
+    pub switches: Vec<usize>,
 }
 
 /// `param name: Type = default;`

@@ -10,6 +10,7 @@
 //! | [`check_surfaces_vary`] | a surface that reads neither a state nor `t` |
 //! | [`check_mode`] | per mode: unknown surfaces in `where`, unknown, duplicate or missing derivatives; jumps on unknown surfaces, directions or modes, on the mode's own region surfaces, or unreachable behind an unguarded one; resets of unknown states or of one state twice; empty impact directions; `zeno` clauses on unknown surfaces or modes, or twice |
 //! | [`check_regions_disjoint`] | two region modes whose sign patterns overlap |
+//! | [`check_switches`] | `sign(..)` of anything but a declared surface, or in a surface; a switch that is also a region boundary or the surface of a jump or `zeno` clause |
 
 use crate::ast::*;
 use proc_macro2::Span;
@@ -117,6 +118,7 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
         .map(|mode| check_mode(&mut cx, mode, &states, &surfaces, &modes))
         .collect();
     check_regions_disjoint(&mut cx, &checked_modes);
+    check_switches(&mut cx, def);
 
     match cx.errors.into_iter().reduce(|mut a, b| {
         a.combine(b);
@@ -127,6 +129,61 @@ pub fn check(def: &ModelDef) -> Result<Checked<'_>, Error> {
             def,
             modes: checked_modes,
         }),
+    }
+}
+
+/// `sign(s)` makes `s` a switch of the modes that read it ([`crate::switches`]): only a
+/// declared surface has sides the mode can carry, and a surface has no mode whose sides it
+/// could read. A switch's crossings flip its side in every mode, so it cannot also select
+/// region modes (`where`) or guard a jump: both would give its crossings a second meaning.
+fn check_switches(cx: &mut Ctx, def: &ModelDef) {
+    for (span, in_surface) in crate::switches::misplaced(def) {
+        if in_surface {
+            cx.error(
+                span,
+                "a surface cannot read `sign(..)`: `sign(s)` is a mode's switch on a declared \
+                 surface `s`",
+            );
+        } else {
+            cx.error(
+                span,
+                "`sign(..)` takes a declared surface: `sign(name)` with `surface name = ...;` \
+                 (for the sign of a number, use `f64::signum`)",
+            );
+        }
+    }
+    let is_switch = |name: &Ident| {
+        def.switches
+            .iter()
+            .any(|&i| def.surfaces.get(i).is_some_and(|s| s.name == *name))
+    };
+    for mode in &def.modes {
+        for c in mode.region.iter().filter(|c| is_switch(&c.surface)) {
+            cx.error(
+                c.span,
+                format!(
+                    "surface `{}` is a switch (read by `sign({0})`) and cannot also bound a \
+                     region mode",
+                    c.surface
+                ),
+            );
+        }
+        for item in &mode.body {
+            let surface = match item {
+                BodyItem::Jump(j) => &j.surface,
+                BodyItem::Zeno(z) => &z.surface,
+                _ => continue,
+            };
+            if is_switch(surface) {
+                cx.error(
+                    surface.span(),
+                    format!(
+                        "surface `{surface}` is a switch (read by `sign({surface})`) and cannot \
+                         also guard a jump or a `zeno` clause"
+                    ),
+                );
+            }
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 //! never run, so that the user's code using the model reports no follow-on errors.
 
 use crate::ast::ModelDef;
-use crate::expand::{declarations, mode_enum};
+use crate::expand::{declarations, mode_type};
 use proc_macro2::TokenStream;
 use quote::quote;
 
@@ -12,7 +12,7 @@ use quote::quote;
 /// the model reports no follow-on errors.
 pub(crate) fn fallback(def: &ModelDef) -> TokenStream {
     let name = &def.name;
-    let enum_name = mode_enum(def);
+    let enum_name = mode_type(def);
     let n = def.states.len();
     let s_count = def.surfaces.len();
     if def.modes.is_empty() {

@@ -19,6 +19,7 @@ mod paths;
 mod rate;
 mod rate_derivative;
 mod simplify;
+mod switches;
 
 use proc_macro2::TokenStream;
 

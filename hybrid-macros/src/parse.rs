@@ -19,7 +19,8 @@
 //!
 //! A model-level `let` is shared by every mode: [`share_bindings`] puts the model's `let`s, in
 //! their order, in front of every mode's body, every reset and impact block and every guard,
-//! so that the checks and the code generation see them as the mode's own.
+//! so that the checks and the code generation see them as the mode's own. Then every
+//! `sign(s)` of a declared surface becomes a name of its own ([`crate::switches::rewrite`]).
 
 use crate::ast::*;
 use syn::parse::{Parse, ParseStream};
@@ -60,6 +61,7 @@ impl Parse for ModelDef {
             surfaces: Vec::new(),
             modes: Vec::new(),
             krate: None,
+            switches: Vec::new(),
         };
         while !content.is_empty() {
             parse_item(&content, &mut def, &mut shared)?;
@@ -68,6 +70,7 @@ impl Parse for ModelDef {
             return Err(input.error("a `model!` block holds exactly one model"));
         }
         share_bindings(&mut def, &shared);
+        def.switches = crate::switches::rewrite(&mut def);
         Ok(def)
     }
 }

@@ -81,7 +81,8 @@ pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
                 d.clone()?
             } else if let Some(i) = names.states.iter().position(|s| *s == ident) {
                 Deriv::Expr((names.along)(i))
-            } else if names.params.contains(&ident) {
+            } else if names.params.contains(&ident) || crate::switches::is_sign_ident(ident) {
+                // A parameter, or a switch's sign (constant inside its region).
                 Deriv::Zero
             } else if ident == "t" {
                 match &names.time {

@@ -167,13 +167,17 @@ pub fn rate_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStre
     if arms.is_empty() {
         return quote! {};
     }
+    let (mode_ty, prelude) = (
+        crate::expand::mode_type(def),
+        crate::expand::switch_prelude(def),
+    );
     quote! {
         /// `D r = ∂r/∂t dt + ∇r · w` of the rate `r = dh/dt|f_mode` on the guards of jumps,
         /// differentiated by the macro; `None` (the engine's difference) elsewhere.
         #[allow(unused_variables, unused_parens, unreachable_patterns, clippy::all)]
         fn rate_derivative(
             &self,
-            __mode: #enum_name,
+            __mode: #mode_ty,
             __surface: usize,
             t: f64,
             __x: &::__hybrid_root::State<#n>,
@@ -181,6 +185,7 @@ pub fn rate_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStre
             __w: &::__hybrid_root::State<#n>,
         ) -> ::core::option::Option<f64> {
             #bind
+            #prelude
             match __mode {
                 #(#arms)*
                 _ => ::core::option::Option::None,

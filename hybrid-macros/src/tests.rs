@@ -128,6 +128,33 @@ fn expansion_snapshot() {
     );
 }
 
+/// A relay with a switch: `sign(s)` of a declared surface.
+const SWITCHED_RELAY: &str = "
+    model Relay {
+        param a: f64 = 0.5;
+        state x;
+        surface s = x;
+        mode On { d(x) = -sign(s) + a; }
+    }";
+
+/// `hybrid-macros/snapshots/relay_switch.rs` holds the expansion of [`SWITCHED_RELAY`]: a model with a
+/// switch (its `Switched` mode type, the sign bound from the mode's bits, the crossing that
+/// flips it). Regenerate with `UPDATE_SNAPSHOTS=1 cargo test -p hybrid-macros`.
+#[test]
+fn switch_expansion_snapshot() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/snapshots/relay_switch.rs");
+    let text = pretty(SWITCHED_RELAY);
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(path, &text).unwrap();
+    }
+    let stored = std::fs::read_to_string(path).expect("snapshot exists");
+    assert_eq!(
+        stored, text,
+        "expansion changed: review and regenerate the snapshot"
+    );
+    assert!(text.contains("let __hybrid_sign_s: f64 = __hybrid_switched.__hybrid_sign(0usize);"));
+}
+
 /// Broken inputs that have tripped macros elsewhere; each must give errors, not a panic.
 #[test]
 fn corpus_of_broken_inputs_gives_errors() {

@@ -1,7 +1,7 @@
 //! The arms of the model contract, one per mode (and surface): the field, the transitions with
 //! their guards and resets, the impact directions, the watch filters and the Zeno continuation.
 
-use super::binding;
+use super::{after_jump, binding, continued};
 use crate::ast::*;
 use crate::check::{Checked, CheckedJump, CheckedMode, Dir};
 use proc_macro2::TokenStream;
@@ -107,11 +107,16 @@ pub(super) fn transition_arm(
                 };
                 let target = &checked.def.modes[j.target].name;
                 let reset = reset_block(n, &j.def.resets, &j.resets);
+                let mode = after_jump(
+                    checked.def,
+                    quote! { #enum_name::#target },
+                    quote! { __hybrid_next },
+                );
                 quote! {
                     if #dir #guard {
                         #reset
                         return ::__hybrid_root::Transition::Jump {
-                            mode: #enum_name::#target,
+                            mode: #mode,
                             state: __hybrid_next,
                         };
                     }
@@ -119,10 +124,11 @@ pub(super) fn transition_arm(
             });
             arms.push(quote! { #s => { #(#tries)* ::__hybrid_root::Transition::None } });
         } else if mode.region.iter().any(|(r, _)| *r == s) {
+            let next = continued(checked.def, quote! { next });
             arms.push(quote! {
                 #s => match self.region_after(t, __x, __mode, #s, __direction) {
                     ::core::option::Option::Some(next) if next != __mode => {
-                        ::__hybrid_root::Transition::Switch(next)
+                        ::__hybrid_root::Transition::Switch(#next)
                     }
                     _ => ::__hybrid_root::Transition::None,
                 }
@@ -247,10 +253,15 @@ pub(super) fn zeno_arm(
         let s = z.surface;
         let target = &checked.def.modes[z.target].name;
         let reset = reset_block(n, &z.def.resets, &z.resets);
+        let mode = after_jump(
+            checked.def,
+            quote! { #enum_name::#target },
+            quote! { __hybrid_next },
+        );
         quote! {
             #s => {
                 #reset
-                ::core::option::Option::Some((#enum_name::#target, __hybrid_next))
+                ::core::option::Option::Some((#mode, __hybrid_next))
             }
         }
     });

@@ -85,6 +85,7 @@ pub(crate) fn declarations(def: &ModelDef) -> TokenStream {
     let args = def.states.iter().map(|s| &s.name);
     let args2 = args.clone();
     let enum_doc = format!("Modes of [`{name}`].");
+    let switched = super::switched::switched(def);
     // Without parameters the model is a unit struct, usable as a value.
     let (body, value) = if def.params.is_empty() {
         (quote! { ; }, quote! { #name })
@@ -134,5 +135,7 @@ pub(crate) fn declarations(def: &ModelDef) -> TokenStream {
 
             #(#builders)*
         }
+
+        #switched
     }
 }

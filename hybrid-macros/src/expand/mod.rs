@@ -10,6 +10,7 @@ mod contract;
 mod declarations;
 mod filippov;
 mod regions;
+mod switched;
 
 use self::contract::{field_arm, impact_arm, transition_arm, watch_arm, zeno_arm};
 pub(crate) use self::declarations::declarations;
@@ -30,6 +31,54 @@ fn upper(name: &Ident) -> Ident {
 
 pub(crate) fn mode_enum(def: &ModelDef) -> Ident {
     format_ident!("{}Mode", def.name)
+}
+
+/// The model's `Model::Mode`: the mode enum, or, in a model with switches
+/// ([`crate::switches`]), `NameSwitched`, a mode with the sides of the switches.
+pub(crate) fn mode_type(def: &ModelDef) -> Ident {
+    if def.switches.is_empty() {
+        mode_enum(def)
+    } else {
+        format_ident!("{}Switched", def.name)
+    }
+}
+
+/// The statements that open a generated function over `__mode` (a `Model::Mode`): in a model
+/// with switches, `__mode` becomes the declared mode, `__hybrid_switched` keeps the sides and
+/// every switch's `sign(s)` is bound to `±1.0`.
+pub(crate) fn switch_prelude(def: &ModelDef) -> TokenStream {
+    if def.switches.is_empty() {
+        return quote! {};
+    }
+    let (ty, enum_name) = (mode_type(def), mode_enum(def));
+    let signs = def.switches.iter().map(|&i| {
+        let name = crate::switches::sign_ident(&def.surfaces[i].name);
+        quote! { let #name: f64 = __hybrid_switched.__hybrid_sign(#i); }
+    });
+    quote! {
+        let __hybrid_switched: #ty = __mode;
+        let __mode: #enum_name = __hybrid_switched.mode;
+        #(#signs)*
+    }
+}
+
+/// The `Model::Mode` of declared mode `kind` entered with the state continuous (a region
+/// switch): with switches, the sides of the mode before (`__hybrid_switched`).
+fn continued(def: &ModelDef, kind: TokenStream) -> TokenStream {
+    if def.switches.is_empty() {
+        return kind;
+    }
+    let ty = mode_type(def);
+    quote! { #ty { mode: #kind, ..__hybrid_switched } }
+}
+
+/// The `Model::Mode` of declared mode `kind` entered by a jump to the state `state`: with
+/// switches, their sides at the new state.
+fn after_jump(def: &ModelDef, kind: TokenStream, state: TokenStream) -> TokenStream {
+    if def.switches.is_empty() {
+        return kind;
+    }
+    quote! { self.__hybrid_after_jump(#kind, __hybrid_switched, t, &#state) }
 }
 
 fn is_f64(ty: &Type) -> bool {
@@ -69,9 +118,11 @@ pub fn expand(checked: &Checked) -> TokenStream {
     let def = checked.def;
     let name = &def.name;
     let enum_name = mode_enum(def);
+    let mode_ty = mode_type(def);
     let n = def.states.len();
     let s_count = def.surfaces.len();
     let bind = bindings(def);
+    let prelude = switch_prelude(def);
     let field_arms = checked
         .modes
         .iter()
@@ -98,7 +149,13 @@ pub fn expand(checked: &Checked) -> TokenStream {
         .enumerate()
         .filter_map(|(i, d)| d.as_ref().map(|d| quote! { #i => #d, }))
         .collect();
-    let filippov = filippov_fn(checked, n, &rates, &names);
+    // The fused sliding velocities pair declared modes; with switches the engine's default
+    // (both fields) serves.
+    let filippov = if def.switches.is_empty() {
+        filippov_fn(checked, n, &rates, &names)
+    } else {
+        None
+    };
     // Surfaces the macro cannot differentiate use the central difference; when it can
     // differentiate them all, the engine asks for nothing else (`surface < S`).
     let fallback = if rate_arms.len() == def.surfaces.len() {
@@ -132,6 +189,35 @@ pub fn expand(checked: &Checked) -> TokenStream {
         }
     };
     let rate_derivative = rate_derivative_fn(checked, &enum_name, &bind);
+    let switch_watch = def.switches.iter().map(|s| quote! { #s });
+    let switch_watch = quote! {
+        match __surface {
+            #(#switch_watch)|* => return ::__hybrid_root::Watch::Either,
+            _ => {}
+        }
+    };
+    let switch_flip = def.switches.iter().map(|s| {
+        quote! {
+            #s => return ::__hybrid_root::Transition::Switch(__hybrid_switched.with_side(
+                #s,
+                ::__hybrid_root::Side::after(__direction),
+            )),
+        }
+    });
+    let switch_flip = quote! {
+        match __surface {
+            #(#switch_flip)*
+            _ => {}
+        }
+    };
+    let (switch_watch, switch_flip) = if def.switches.is_empty() {
+        (quote! {}, quote! {})
+    } else {
+        (
+            quote! { #switch_watch let __mode: #enum_name = __mode.mode; },
+            switch_flip,
+        )
+    };
     let watch_arms = checked
         .modes
         .iter()
@@ -152,12 +238,13 @@ pub fn expand(checked: &Checked) -> TokenStream {
             #[allow(unused_variables, unreachable_patterns)]
             fn at_zeno(
                 &self,
-                __mode: #enum_name,
+                __mode: #mode_ty,
                 __surface: usize,
                 t: f64,
                 __x: &::__hybrid_root::State<#n>,
-            ) -> ::core::option::Option<(#enum_name, ::__hybrid_root::State<#n>)> {
+            ) -> ::core::option::Option<(#mode_ty, ::__hybrid_root::State<#n>)> {
                 #bind
+                #prelude
                 match __mode {
                     #(#zeno_arms)*
                     _ => ::core::option::Option::None,
@@ -177,13 +264,14 @@ pub fn expand(checked: &Checked) -> TokenStream {
             #[allow(unused_variables, unused_mut, unreachable_code, unreachable_patterns)]
             fn impact_direction(
                 &self,
-                __mode: #enum_name,
+                __mode: #mode_ty,
                 __surface: usize,
                 __direction: ::__hybrid_root::Direction,
                 t: f64,
                 __x: &::__hybrid_root::State<#n>,
             ) -> ::core::option::Option<::__hybrid_root::State<#n>> {
                 #bind
+                #prelude
                 match __mode {
                     #(#impact_arms)*
                     _ => ::core::option::Option::None,
@@ -210,12 +298,13 @@ pub fn expand(checked: &Checked) -> TokenStream {
 
         #[automatically_derived]
         impl ::__hybrid_root::Model<#n, #s_count> for #name {
-            type Mode = #enum_name;
+            type Mode = #mode_ty;
 
             #[inline]
             #[allow(unused_variables, clippy::let_and_return)]
-            fn field(&self, __mode: #enum_name, t: f64, __x: &::__hybrid_root::State<#n>) -> ::__hybrid_root::State<#n> {
+            fn field(&self, __mode: #mode_ty, t: f64, __x: &::__hybrid_root::State<#n>) -> ::__hybrid_root::State<#n> {
                 #bind
+                #prelude
                 match __mode {
                     #(#field_arms)*
                 }
@@ -239,7 +328,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
             #filippov
 
             #[inline]
-            fn watch(&self, __mode: #enum_name, __surface: usize) -> ::__hybrid_root::Watch {
+            fn watch(&self, __mode: #mode_ty, __surface: usize) -> ::__hybrid_root::Watch {
+                #switch_watch
                 match __mode {
                     #(#watch_arms)*
                 }
@@ -248,13 +338,15 @@ pub fn expand(checked: &Checked) -> TokenStream {
             #[allow(unused_variables, unused_mut, unreachable_code)]
             fn transition(
                 &self,
-                __mode: #enum_name,
+                __mode: #mode_ty,
                 __surface: usize,
                 __direction: ::__hybrid_root::Direction,
                 t: f64,
                 __x: &::__hybrid_root::State<#n>,
-            ) -> ::__hybrid_root::Transition<#enum_name, #n> {
+            ) -> ::__hybrid_root::Transition<#mode_ty, #n> {
                 #bind
+                #prelude
+                #switch_flip
                 match __mode {
                     #(#transition_arms)*
                 }
