@@ -590,4 +590,16 @@ fn four_sign_switches_holding_at_once_are_a_typed_error() {
     for (t, t_exact) in starts.iter().zip(&expected) {
         assert!((t - t_exact).abs() < 1e-8, "{t} vs {t_exact}");
     }
+    // The seed's algorithm slides on one surface at a time: sliding on x₃ = 0 (from 1/1.4),
+    // the second relay to hold (x₁ at 1/1.2) ends its run, within its two steps, naming both.
+    let step = 1e-3;
+    let seed = simulate(&m, mode, 0.0, x0, 5.0, &Options::seed_algorithm(step, 20)).unwrap_err();
+    match &seed.error {
+        hybrid::Error::IntersectionSliding { surfaces, at, .. } => {
+            let indices: Vec<usize> = surfaces.iter().map(|s| s.index).collect();
+            assert_eq!(indices, [1, 3], "{}", seed.error);
+            assert!(at.t >= expected[1] && at.t <= expected[1] + 2.0 * step, "{at}");
+        }
+        e => panic!("{e}"),
+    }
 }
