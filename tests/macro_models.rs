@@ -598,7 +598,10 @@ fn four_sign_switches_holding_at_once_are_a_typed_error() {
         hybrid::Error::IntersectionSliding { surfaces, at, .. } => {
             let indices: Vec<usize> = surfaces.iter().map(|s| s.index).collect();
             assert_eq!(indices, [1, 3], "{}", seed.error);
-            assert!(at.t >= expected[1] && at.t <= expected[1] + 2.0 * step, "{at}");
+            assert!(
+                at.t >= expected[1] && at.t <= expected[1] + 2.0 * step,
+                "{at}"
+            );
         }
         e => panic!("{e}"),
     }
