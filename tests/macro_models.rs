@@ -606,3 +606,67 @@ fn four_sign_switches_holding_at_once_are_a_typed_error() {
         e => panic!("{e}"),
     }
 }
+
+hybrid::model! {
+    /// A block pushed towards a wall at `x = 2` (`v' = 1 − fs sign(v − vb)`), with a region
+    /// surface at `x = 0` between two modes and a jump whose guard reads the switch: every
+    /// generated path of a model with switches (region switch, jump, impact, `zeno`).
+    model Shelf {
+        param fs: f64 = 0.5;
+        param vb: f64 = 0.2;
+        state x, v;
+        surface slip = v - vb;
+        surface half = x;
+        surface wall = x - 2.0;
+        mode Near where half < 0 {
+            d(x) = v;
+            d(v) = 1.0 - fs * sign(slip);
+        }
+        mode Far where half > 0 {
+            d(x) = v;
+            d(v) = 1.0 - fs * sign(slip);
+            on wall rising if sign(slip) > 0.0 => Far { v = -0.5 * v; } impact { v = 1.0; }
+            zeno wall => Far { v = 0.0; }
+        }
+    }
+}
+
+/// From rest at `x = −1` the belt drags the block at `v' = 1.5` up to `v = vb` (`t₁ = vb/1.5`),
+/// past which its friction turns (`v' = 0.5`, a crossing of the switch); it crosses `x = 0`
+/// into `Far` (the switch's side carried over) and hits the wall faster than the belt, so the
+/// guard's `sign(slip) > 0` holds and it bounces at half its speed, the switch's side taken
+/// from the state after the jump.
+#[test]
+fn switches_carry_through_region_crossings_and_jumps() {
+    let m = Shelf::default();
+    let x0 = Shelf::state(-1.0, 0.0);
+    let mode = m.start(ShelfMode::Near, 0.0, &x0);
+    let t1 = m.vb / 1.5;
+    let x1 = -1.0 + 0.75 * t1 * t1;
+    // x = x₁ + vb τ + τ²/4 after t₁.
+    let tau = |x: f64| (-m.vb + (m.vb * m.vb + (x - x1)).sqrt()) / 0.5;
+    let (th, tw) = (t1 + tau(0.0), t1 + tau(2.0));
+    let vw = m.vb + 0.5 * tau(2.0);
+    let opts = Options::default().rtol(1e-12).atol(1e-12);
+    let traj = simulate(&m, mode, 0.0, x0, tw + 0.5, &opts).unwrap();
+    let events: Vec<(hybrid::EventKind, usize, f64, String)> = traj
+        .events
+        .iter()
+        .map(|e| (e.kind, e.surface, e.t, e.after.to_string()))
+        .collect();
+    assert_eq!(events.len(), 3, "{events:?}");
+    let expected = [
+        (hybrid::EventKind::Crossing, Shelf::SLIP, t1, "Near[slip+]"),
+        (hybrid::EventKind::Crossing, Shelf::HALF, th, "Far[slip+]"),
+        (hybrid::EventKind::Jump, Shelf::WALL, tw, "Far[slip-]"),
+    ];
+    for ((kind, surface, t, after), (k, s, t_exact, a)) in events.iter().zip(expected) {
+        assert_eq!((*kind, *surface, after.as_str()), (k, s, a));
+        assert!((t - t_exact).abs() < 1e-9, "{t} vs {t_exact}");
+    }
+    assert!(
+        (traj.events[2].x[1] + 0.5 * vw).abs() < 1e-9,
+        "{}",
+        traj.events[2].x
+    );
+}

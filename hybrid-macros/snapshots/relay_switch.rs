@@ -60,7 +60,7 @@ impl RelaySwitched {
             return ::core::option::Option::None;
         }
         ::core::option::Option::Some(
-            if self.sides[surface / 64] >> (surface % 64) & 1 == 1 {
+            if (self.sides[surface / 64] >> (surface % 64)) & 1 == 1 {
                 ::hybrid::Side::Positive
             } else {
                 ::hybrid::Side::Negative
@@ -84,7 +84,7 @@ impl RelaySwitched {
     #[doc(hidden)]
     #[inline]
     pub fn __hybrid_sign(&self, surface: usize) -> f64 {
-        if self.sides[surface / 64] >> (surface % 64) & 1 == 1 { 1.0 } else { -1.0 }
+        if (self.sides[surface / 64] >> (surface % 64)) & 1 == 1 { 1.0 } else { -1.0 }
     }
 }
 impl ::core::fmt::Debug for RelaySwitched {
@@ -237,10 +237,13 @@ impl ::hybrid::Model<1usize, 1usize> for Relay {
         let __hybrid_sign_s: f64 = __hybrid_switched.__hybrid_sign(0usize);
         match __surface {
             0usize => {
-                return ::hybrid::Transition::Switch(
-                    __hybrid_switched
-                        .with_side(0usize, ::hybrid::Side::after(__direction)),
-                );
+                let __hybrid_next = __hybrid_switched
+                    .with_side(0usize, ::hybrid::Side::after(__direction));
+                return if __hybrid_next != __hybrid_switched {
+                    ::hybrid::Transition::Switch(__hybrid_next)
+                } else {
+                    ::hybrid::Transition::None
+                };
             }
             _ => {}
         }

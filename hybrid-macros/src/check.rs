@@ -73,7 +73,7 @@ const RESERVED: &[&str] = &["t"];
 
 /// The associated constants the expansion generates beside the index constants of states and
 /// surfaces, whose upper-case names no state or surface may take.
-pub const GENERATED_CONSTANTS: &[&str] = &["STATE_NAMES", "SURFACE_NAMES", "MODES"];
+pub const GENERATED_CONSTANTS: &[&str] = &["STATE_NAMES", "SURFACE_NAMES", "MODES", "SWITCHES"];
 
 struct Ctx {
     errors: Vec<Error>,

@@ -196,12 +196,19 @@ pub fn expand(checked: &Checked) -> TokenStream {
             _ => {}
         }
     };
+    // A crossing moves the switch to the side it crosses to; towards the side it is on
+    // already it is no switch (`None`, as across a region surface towards the own region).
     let switch_flip = def.switches.iter().map(|s| {
         quote! {
-            #s => return ::__hybrid_root::Transition::Switch(__hybrid_switched.with_side(
-                #s,
-                ::__hybrid_root::Side::after(__direction),
-            )),
+            #s => {
+                let __hybrid_next = __hybrid_switched
+                    .with_side(#s, ::__hybrid_root::Side::after(__direction));
+                return if __hybrid_next != __hybrid_switched {
+                    ::__hybrid_root::Transition::Switch(__hybrid_next)
+                } else {
+                    ::__hybrid_root::Transition::None
+                };
+            }
         }
     });
     let switch_flip = quote! {

@@ -41,7 +41,7 @@ pub(crate) fn switched(def: &ModelDef) -> TokenStream {
                 if !#name::SWITCHES.contains(&surface) {
                     return ::core::option::Option::None;
                 }
-                ::core::option::Option::Some(if self.sides[surface / 64] >> (surface % 64) & 1 == 1 {
+                ::core::option::Option::Some(if (self.sides[surface / 64] >> (surface % 64)) & 1 == 1 {
                     ::__hybrid_root::Side::Positive
                 } else {
                     ::__hybrid_root::Side::Negative
@@ -66,7 +66,7 @@ pub(crate) fn switched(def: &ModelDef) -> TokenStream {
             #[doc(hidden)]
             #[inline]
             pub fn __hybrid_sign(&self, surface: usize) -> f64 {
-                if self.sides[surface / 64] >> (surface % 64) & 1 == 1 { 1.0 } else { -1.0 }
+                if (self.sides[surface / 64] >> (surface % 64)) & 1 == 1 { 1.0 } else { -1.0 }
             }
         }
 

@@ -6,4 +6,13 @@ hybrid::model! {
     }
 }
 
+hybrid::model! {
+    model Relay {
+        state x;
+        // `SWITCHES` lists the switches of a model with `sign(..)`.
+        surface switches = x;
+        mode Only { d(x) = -sign(switches); }
+    }
+}
+
 fn main() {}

@@ -16,7 +16,7 @@ hybrid::model! {
         param on: bool = true;
         state level;
         surface full = level - 1.0;
-        // A type error in a shared `let` points at it, for each mode that shares it.
+        // A type error in a shared `let` points at it (once, though every mode shares it).
         let inflow: f64 = on;
         mode Filling where full < 0 { d(level) = inflow; }
         mode Spilling where full > 0 { d(level) = -inflow; }
