@@ -27,8 +27,9 @@ pub fn is_sign_ident(name: &Ident) -> bool {
     name.to_string().starts_with("__hybrid_sign_")
 }
 
-/// The surface `sign(name)` reads, if `call` is `sign(name)` of a surface in `surfaces`.
-fn switch_of<'a>(call: &ExprCall, surfaces: &'a [SurfaceDef]) -> Option<(usize, &'a Ident)> {
+/// The surface `sign(name)` reads, if `call` is `sign(name)` of a surface in `surfaces`: its
+/// index, and `name` as written in the call.
+fn switch_of<'a>(call: &'a ExprCall, surfaces: &[SurfaceDef]) -> Option<(usize, &'a Ident)> {
     let Expr::Path(f) = &*call.func else {
         return None;
     };
@@ -39,11 +40,8 @@ fn switch_of<'a>(call: &ExprCall, surfaces: &'a [SurfaceDef]) -> Option<(usize, 
         return None;
     };
     let name = arg.path.get_ident()?;
-    surfaces
-        .iter()
-        .enumerate()
-        .find(|(_, s)| s.name == *name)
-        .map(|(i, s)| (i, &s.name))
+    let i = surfaces.iter().position(|s| s.name == *name)?;
+    Some((i, name))
 }
 
 /// Replaces `sign(s)` by [`sign_ident`]`(s)` and records `s`.
@@ -56,7 +54,9 @@ impl VisitMut for Rewrite<'_> {
     fn visit_expr_mut(&mut self, e: &mut Expr) {
         if let Expr::Call(call) = e {
             if let Some((i, name)) = switch_of(call, self.surfaces) {
-                let ident = Ident::new(&sign_ident(name).to_string(), call.span());
+                // The span of the surface's name in the call, as the binding has that of its
+                // declaration: both the user's tokens, so both resolve alike.
+                let ident = sign_ident(name);
                 self.found.push(i);
                 *e = syn::parse_quote! { #ident };
                 return;
