@@ -204,3 +204,88 @@ proptest! {
         prop_assert!(traj.last.motion.codimension() == 3, "{}", traj.last.motion);
     }
 }
+
+/// Coupled relays without dominance whose state spirals into the corner of all three surfaces
+/// (found by a census of random cases): sliding on `s0`, it crosses `s1` and `s2` in turn,
+/// each cycle about four times smaller, an accumulation of events in finite time. Where the
+/// two-surface intersections do not hold it, the triple one does: the run enters it where the
+/// state reaches the third surface too (within `surface_tol`), instead of alternating into
+/// `EventLimit`, and then moves with the equivalent control solved here.
+#[test]
+fn a_spiral_into_a_triple_corner_slides_on_it() {
+    let m = CoupledRelays {
+        b0: 0.2424228443223467,
+        b1: -0.1657155719083842,
+        b2: -0.018589695029050828,
+        b3: -0.37293981736660825,
+        g00: -0.7774869521997964,
+        g01: -0.06909824416510325,
+        g02: -0.16616869233869946,
+        g03: 0.5028076011847574,
+        g10: -0.6563034342429336,
+        g11: -0.1735198899867069,
+        g12: 0.9832437640072621,
+        g13: 0.10088589984934442,
+        g20: 0.24110946863037827,
+        g21: -0.9263628694075499,
+        g22: -0.19638488073578206,
+        g23: 0.5496328253793784,
+    };
+    let x = hybrid::State::<4>::new(
+        0.44276400878964817,
+        -0.07122651794151123,
+        0.998802070839125,
+        0.0,
+    );
+    let mode = m.start(CoupledRelaysMode::Relays, 0.0, &x);
+    let t_end = 10.0;
+    let traj = simulate(&m, mode, 0.0, x, t_end, &Options::default()).unwrap();
+    assert_eq!(traj.last.motion.codimension(), 3, "{}", traj.last.motion);
+    // About 15 cycles of six events bring the spiral below `surface_tol`.
+    assert!(traj.events.len() < 150, "{}", traj.events.len());
+    let triple = traj
+        .events
+        .iter()
+        .find(|e| e.after.codimension() == 3)
+        .unwrap();
+    // The spiral closes near t = 3.80 (where the alternation reached the event limit before).
+    assert!((triple.t - 3.8017).abs() < 1e-3, "{}", triple.t);
+    // Σₖ gₖᵢ uₖ = −bᵢ by Cramer's rule; x₃' = b₃ + Σₖ gₖ₃ uₖ on the intersection.
+    let g = [
+        [m.g00, m.g10, m.g20],
+        [m.g01, m.g11, m.g21],
+        [m.g02, m.g12, m.g22],
+    ];
+    let det3 = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let rhs = [-m.b0, -m.b1, -m.b2];
+    let u: Vec<f64> = (0..3)
+        .map(|k| {
+            let mut a = g;
+            for (row, r) in a.iter_mut().zip(rhs) {
+                row[k] = r;
+            }
+            det3(a) / det3(g)
+        })
+        .collect();
+    assert!(u.iter().all(|v| v.abs() < 1.0), "{u:?}");
+    let rate = m.b3 + m.g03 * u[0] + m.g13 * u[1] + m.g23 * u[2];
+    let x3 = triple.x[3] + rate * (t_end - triple.t);
+    assert!(
+        (traj.last.x[3] - x3).abs() < 1e-9 * (1.0 + x3.abs()),
+        "{} vs {x3}",
+        traj.last.x[3]
+    );
+    for s in &traj.steps {
+        for i in 0..3 {
+            if s.motion.slides_on(i) {
+                assert!(s.x[i].abs() < 1e-8, "{s:?}");
+            } else if let hybrid::Motion::Mode(md) = s.motion {
+                assert!(s.x[i] * md.side(i).unwrap().sign() > -1e-9, "{s:?}");
+            }
+        }
+    }
+}

@@ -21,6 +21,10 @@ use crate::stepper::Stepper;
 /// tolerance); a fold within it of a face is taken as the face.
 const FACE_BAND: f64 = 1e-3;
 
+/// A set of region surfaces in index order, the modes at its corners (bit `i` of the corner
+/// index set on the positive side of the `i`-th surface) and the corner a motion entered at.
+type CornerSet<M> = ([usize; MAX_SURFACES], [M; CORNERS], usize);
+
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
     Md: Model<N, S>,
@@ -320,48 +324,127 @@ where
             return Ok(false);
         }
         let (t, x) = (self.t, self.x);
-        // The modes across `j`, asked at points just off the surfaces on each mode's own side
-        // (back along its field): on a surface itself a model that finds regions by the signs
-        // of the other surfaces could answer for either side.
-        let mut far = near;
+        let Some((joined, modes, entered)) =
+            self.joined_with(&surfaces, &near, k, entered, j, d)?
+        else {
+            return Ok(false);
+        };
+        let point = corner_point(&mut self.probe, &joined[..=k], &modes[..2 << k], t, &x)?;
+        if let Some(branch) = point.inside() {
+            return self.slide_on(joined, k + 1, modes, entered, branch, j, d);
+        }
+        // The state may have reached a third surface at the same instant (within
+        // `surface_tol`: a spiral into a triple corner ends so): the intersection of all three
+        // may hold it where the two do not.
+        if k + 1 < MAX_SURFACES {
+            if let Some((m, dm)) = self.also_on(modes[entered], &joined[..=k], j)? {
+                if let Some((triple, corners, at)) =
+                    self.joined_with(&joined, &modes, k + 1, entered, m, dm)?
+                {
+                    let point = corner_point(&mut self.probe, &triple, &corners, t, &x)?;
+                    if let Some(branch) = point.inside() {
+                        self.sides[m] = dm.sign() as i8;
+                        return self.slide_on(triple, k + 2, corners, at, branch, j, d);
+                    }
+                }
+            }
+        }
+        // No sliding on the intersection holds the state: on a corner of two surfaces it
+        // leaves in the motion consistent with every field around it.
+        match (k, point.leave(None)) {
+            (1, Some(leave)) => {
+                self.leave_corner([joined[0], joined[1]], &modes, leave)?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
+    }
+
+    /// The set of `k` surfaces `surfaces` with the modes `near` at its corners (the motion
+    /// entered at corner `entered`) joined by surface `j`, reached moving in `d`: the surfaces
+    /// in index order, the modes at the `2^(k+1)` corners (those across `j` asked at points just
+    /// off the surfaces on each mode's own side, back along its field: on a surface itself a
+    /// model that finds regions by the signs of the other surfaces could answer for either
+    /// side) and the corner entered; `None` where a crossing of `j` is no switch.
+    fn joined_with(
+        &mut self,
+        surfaces: &[usize; MAX_SURFACES],
+        near: &[Md::Mode; CORNERS],
+        k: usize,
+        entered: usize,
+        j: usize,
+        d: Direction,
+    ) -> Result<Option<CornerSet<Md::Mode>>, Fault> {
+        let mut far = *near;
         for c in 0..1 << k {
             far[c] = match self.mode_across(near[c], j, d)? {
                 Some(next) => next,
-                None => return Ok(false),
+                None => return Ok(None),
             };
         }
-        // The set with `j`, in index order; `j` takes bit `pos` of the corner index.
+        // `j` takes bit `pos` of the corner index.
         let pos = surfaces[..k].iter().filter(|&&s| s < j).count();
         let mut joined = [0; MAX_SURFACES];
         joined[..pos].copy_from_slice(&surfaces[..pos]);
         joined[pos] = j;
         joined[pos + 1..=k].copy_from_slice(&surfaces[pos..k]);
-        let spread = |c: usize, positive: bool| corner_with(c, pos, positive);
         // The state was on the side of `j` opposite to `d` before the crossing.
         let near_positive = d == Direction::Falling;
         let mut modes = [near[0]; CORNERS];
         for c in 0..1 << k {
-            modes[spread(c, near_positive)] = near[c];
-            modes[spread(c, !near_positive)] = far[c];
+            modes[corner_with(c, pos, near_positive)] = near[c];
+            modes[corner_with(c, pos, !near_positive)] = far[c];
         }
-        let point = corner_point(&mut self.probe, &joined[..=k], &modes[..2 << k], t, &x)?;
-        let Some(branch) = point.inside() else {
-            // No sliding on the intersection holds the state: on a corner of two surfaces it
-            // leaves in the motion consistent with every field around it.
-            return match (k, point.leave(None)) {
-                (1, Some(leave)) => {
-                    self.leave_corner([joined[0], joined[1]], &modes, leave)?;
-                    Ok(true)
-                }
-                _ => Ok(false),
-            };
-        };
+        Ok(Some((
+            joined,
+            modes,
+            corner_with(entered, pos, near_positive),
+        )))
+    }
+
+    /// A region surface other than `set` that the state is on too (within `surface_tol`),
+    /// watched both ways by `m`, with the direction that crosses it from its recorded side.
+    fn also_on(
+        &mut self,
+        m: Md::Mode,
+        set: &[usize],
+        j: usize,
+    ) -> Result<Option<(usize, Direction)>, Fault> {
+        for s in (0..S).filter(|s| !set.contains(s) && *s != j) {
+            if self.probe.model.watch(m, s) == Watch::Either
+                && self.surface_here(s)?.abs() <= self.opt.surface_tol
+            {
+                let d = if self.sides[s] > 0 {
+                    Direction::Falling
+                } else {
+                    Direction::Rising
+                };
+                return Ok(Some((s, d)));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Sliding on the intersection of the first `count` of `surfaces` (corner modes `modes`,
+    /// entered at corner `entered`, weights on `branch`) begins, reached by crossing `j` in
+    /// `d`.
+    #[allow(clippy::too_many_arguments)]
+    fn slide_on(
+        &mut self,
+        surfaces: [usize; MAX_SURFACES],
+        count: usize,
+        modes: [Md::Mode; CORNERS],
+        entered: usize,
+        branch: u8,
+        j: usize,
+        d: Direction,
+    ) -> Result<bool, Fault> {
         let before = self.motion;
         self.motion = Motion::Intersection(Intersection {
-            surfaces: joined,
-            count: (k + 1) as u8,
+            surfaces,
+            count: count as u8,
             modes,
-            entered: spread(entered, near_positive) as u8,
+            entered: entered as u8,
             branch: branch == 1,
         });
         self.sides[j] = d.sign() as i8;
