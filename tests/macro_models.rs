@@ -670,3 +670,35 @@ fn switches_carry_through_region_crossings_and_jumps() {
         traj.events[2].x
     );
 }
+
+hybrid::model! {
+    /// A block on a belt that speeds up (`slip = v − t`), thrown back by a wall at `x = 1`
+    /// whose reset binds a `let t` of its own.
+    model Speeding {
+        state x, v;
+        surface slip = v - t;
+        surface wall = x - 1.0;
+        mode Belt {
+            d(x) = v;
+            d(v) = -0.1 * sign(slip);
+            on wall rising => Belt { let t = -100.0; v = -v + 0.0 * t; }
+        }
+    }
+}
+
+/// From `x = 0` at `v = 2` (ahead of the belt, `v' = −0.1`) the block reaches the wall at
+/// `t_w`, where `x = 2t − t²/20 = 1`; the reset sends it back at `−v`, behind the belt, so the
+/// switch is on its negative side after the jump: taken at the jump's time, not at the `t`
+/// the reset binds for itself (at `t = −100` the slip `v − t` would be positive).
+#[test]
+fn the_sides_after_a_jump_are_taken_at_the_jump_time() {
+    let m = Speeding;
+    let x0 = Speeding::state(0.0, 2.0);
+    let mode = m.start(SpeedingMode::Belt, 0.0, &x0);
+    assert_eq!(format!("{mode:?}"), "Belt[slip+]");
+    let tw = 20.0 - (400.0f64 - 20.0).sqrt();
+    let traj = simulate(&m, mode, 0.0, x0, tw + 0.1, &Options::default()).unwrap();
+    let jump = traj.events_of(hybrid::EventKind::Jump).next().unwrap();
+    assert!((jump.t - tw).abs() < 1e-9, "{} vs {tw}", jump.t);
+    assert_eq!(jump.after.to_string(), "Belt[slip-]");
+}

@@ -167,6 +167,7 @@ impl ::hybrid::Model<1usize, 1usize> for Relay {
         let x: f64 = __x[0usize];
         let __hybrid_switched: RelaySwitched = __mode;
         let __mode: RelayMode = __hybrid_switched.mode;
+        let __hybrid_t: f64 = t;
         let __hybrid_sign_s: f64 = __hybrid_switched.__hybrid_sign(0usize);
         match __mode {
             RelayMode::On => {
@@ -234,6 +235,7 @@ impl ::hybrid::Model<1usize, 1usize> for Relay {
         let x: f64 = __x[0usize];
         let __hybrid_switched: RelaySwitched = __mode;
         let __mode: RelayMode = __hybrid_switched.mode;
+        let __hybrid_t: f64 = t;
         let __hybrid_sign_s: f64 = __hybrid_switched.__hybrid_sign(0usize);
         match __surface {
             0usize => {

@@ -43,9 +43,10 @@ pub(crate) fn mode_type(def: &ModelDef) -> Ident {
     }
 }
 
-/// The statements that open a generated function over `__mode` (a `Model::Mode`): in a model
-/// with switches, `__mode` becomes the declared mode, `__hybrid_switched` keeps the sides and
-/// every switch's `sign(s)` is bound to `±1.0`.
+/// The statements that open a generated function over `__mode` (a `Model::Mode`) at time `t`:
+/// in a model with switches, `__mode` becomes the declared mode, `__hybrid_switched` keeps the
+/// sides, `__hybrid_t` the time (which a reset's `let t = …;` cannot shadow) and every
+/// switch's `sign(s)` is bound to `±1.0`.
 pub(crate) fn switch_prelude(def: &ModelDef) -> TokenStream {
     if def.switches.is_empty() {
         return quote! {};
@@ -58,6 +59,7 @@ pub(crate) fn switch_prelude(def: &ModelDef) -> TokenStream {
     quote! {
         let __hybrid_switched: #ty = __mode;
         let __mode: #enum_name = __hybrid_switched.mode;
+        let __hybrid_t: f64 = t;
         #(#signs)*
     }
 }
@@ -78,7 +80,7 @@ fn after_jump(def: &ModelDef, kind: TokenStream, state: TokenStream) -> TokenStr
     if def.switches.is_empty() {
         return kind;
     }
-    quote! { self.__hybrid_after_jump(#kind, __hybrid_switched, t, &#state) }
+    quote! { self.__hybrid_after_jump(#kind, __hybrid_switched, __hybrid_t, &#state) }
 }
 
 fn is_f64(ty: &Type) -> bool {
