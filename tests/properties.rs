@@ -131,6 +131,30 @@ fn coupled_relays() -> impl Strategy<Value = CoupledRelays> {
         })
 }
 
+/// The equivalent control `u` on the triple intersection, `Σₖ gₖᵢ uₖ = −bᵢ` (`i = 0, 1, 2`)
+/// by Cramer's rule, and the free coordinate's rate there, `x₃' = b₃ + Σₖ gₖ₃ uₖ`.
+fn equivalent_control(m: &CoupledRelays) -> ([f64; 3], f64) {
+    let g = [
+        [m.g00, m.g10, m.g20],
+        [m.g01, m.g11, m.g21],
+        [m.g02, m.g12, m.g22],
+    ];
+    let det3 = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let rhs = [-m.b0, -m.b1, -m.b2];
+    let u = std::array::from_fn(|k| {
+        let mut a = g;
+        for (row, r) in a.iter_mut().zip(rhs) {
+            row[k] = r;
+        }
+        det3(a) / det3(g)
+    });
+    (u, m.b3 + m.g03 * u[0] + m.g13 * u[1] + m.g23 * u[2])
+}
+
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 1000,
@@ -173,30 +197,8 @@ proptest! {
             .iter()
             .find(|e| e.after.codimension() == 3)
             .ok_or_else(|| TestCaseError::fail(format!("no triple hold: {:?}", traj.events)))?;
-        // The equivalent control: Σₖ gₖᵢ uₖ = −bᵢ, by Cramer's rule.
-        let g = [
-            [m.g00, m.g10, m.g20],
-            [m.g01, m.g11, m.g21],
-            [m.g02, m.g12, m.g22],
-        ];
-        let det3 = |a: [[f64; 3]; 3]| {
-            a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-                - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-                + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
-        };
-        let rhs = [-m.b0, -m.b1, -m.b2];
-        let d = det3(g);
-        let u: Vec<f64> = (0..3)
-            .map(|k| {
-                let mut a = g;
-                for (row, r) in a.iter_mut().zip(rhs) {
-                    row[k] = r;
-                }
-                det3(a) / d
-            })
-            .collect();
+        let (u, rate) = equivalent_control(&m);
         prop_assert!(u.iter().all(|v| v.abs() < 1.0), "{u:?}");
-        let rate = m.b3 + m.g03 * u[0] + m.g13 * u[1] + m.g23 * u[2];
         // From the state where the third relay begins to hold: x₃ is then linear in t (3 000
         // random cases agreed to 1e-9 relative).
         let x3 = triple.x[3] + rate * (t_end - triple.t);
@@ -250,29 +252,8 @@ fn a_spiral_into_a_triple_corner_slides_on_it() {
         .unwrap();
     // The spiral closes near t = 3.80 (where the alternation reached the event limit before).
     assert!((triple.t - 3.8017).abs() < 1e-3, "{}", triple.t);
-    // Σₖ gₖᵢ uₖ = −bᵢ by Cramer's rule; x₃' = b₃ + Σₖ gₖ₃ uₖ on the intersection.
-    let g = [
-        [m.g00, m.g10, m.g20],
-        [m.g01, m.g11, m.g21],
-        [m.g02, m.g12, m.g22],
-    ];
-    let det3 = |a: [[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
-    };
-    let rhs = [-m.b0, -m.b1, -m.b2];
-    let u: Vec<f64> = (0..3)
-        .map(|k| {
-            let mut a = g;
-            for (row, r) in a.iter_mut().zip(rhs) {
-                row[k] = r;
-            }
-            det3(a) / det3(g)
-        })
-        .collect();
+    let (u, rate) = equivalent_control(&m);
     assert!(u.iter().all(|v| v.abs() < 1.0), "{u:?}");
-    let rate = m.b3 + m.g03 * u[0] + m.g13 * u[1] + m.g23 * u[2];
     let x3 = triple.x[3] + rate * (t_end - triple.t);
     assert!(
         (traj.last.x[3] - x3).abs() < 1e-9 * (1.0 + x3.abs()),
