@@ -560,36 +560,37 @@ hybrid::model! {
     }
 }
 
-/// The relays reach their surfaces at `xᵢ(0)/(1 − cᵢ)` (from above) and hold them. Sliding on
-/// three surfaces at once is the engine's limit today: where the fourth relay reaches its
-/// surface the run ends with a typed error at that time, naming the surfaces, not with a
-/// wrong answer.
+/// The relays reach their surfaces at `xᵢ(0)/(1 − cᵢ)` (from above) and hold them: the first
+/// three on the multilinear intersection, the fourth with the equivalent control of all four
+/// (`uᵢ = cᵢ`), one sliding start each at its closed-form time and the state on all four
+/// surfaces to the end.
 #[test]
-fn four_sign_switches_holding_at_once_are_a_typed_error() {
+fn four_sign_switches_hold_at_once() {
     let m = FourRelays;
     let x0 = FourRelays::state(1.0, 1.0, 1.0, 1.0);
     let mode = m.start(FourRelaysMode::Relays, 0.0, &x0);
-    let failure = simulate(&m, mode, 0.0, x0, 5.0, &Options::default()).unwrap_err();
+    let traj = simulate(&m, mode, 0.0, x0, 5.0, &Options::default()).unwrap();
     let reached = [1.0 / 0.9, 1.0 / 1.2, 1.0 / 0.7, 1.0 / 1.4];
-    let last = reached.iter().copied().fold(0.0, f64::max);
-    match &failure.error {
-        hybrid::Error::IntersectionSliding { surfaces, at, .. } => {
-            assert_eq!(surfaces.len(), 3, "{}", failure.error);
-            assert!((at.t - last).abs() < 1e-8, "{} vs {last}", at.t);
-        }
-        e => panic!("{e}"),
-    }
-    let starts: Vec<f64> = failure
-        .trajectory
+    let starts: Vec<(f64, usize)> = traj
         .events_of(hybrid::EventKind::SlidingStart)
-        .map(|e| e.t)
+        .map(|e| (e.t, e.surface))
         .collect();
+    assert_eq!(starts.len(), 4, "{:?}", traj.events);
+    assert_eq!(traj.events.len(), 4, "{:?}", traj.events);
+    for (t, s) in &starts {
+        assert!((t - reached[*s]).abs() < 1e-8, "{t} vs {}", reached[*s]);
+    }
+    let last = reached.iter().copied().fold(0.0, f64::max);
+    assert_eq!(traj.last.motion.codimension(), 4, "{}", traj.last.motion);
+    assert_eq!(
+        traj.last.motion.to_string(),
+        "sliding(Relays[s0+ s1+ s2+ s3+] on 0&1&2&3)"
+    );
+    for s in traj.steps.iter().filter(|s| s.t > last + 1e-9) {
+        assert!(s.x.amax() < 1e-12, "{s:?}");
+    }
     let mut expected = reached.to_vec();
     expected.sort_by(f64::total_cmp);
-    assert_eq!(starts.len(), 3, "{starts:?}");
-    for (t, t_exact) in starts.iter().zip(&expected) {
-        assert!((t - t_exact).abs() < 1e-8, "{t} vs {t_exact}");
-    }
     // The seed's algorithm slides on one surface at a time: sliding on x₃ = 0 (from 1/1.4),
     // the second relay to hold (x₁ at 1/1.2) ends its run, within its two steps, naming both.
     let step = 1e-3;

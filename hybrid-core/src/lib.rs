@@ -33,8 +33,39 @@
 //! or 3) with the multilinear combination of the fields around it that is tangent to all the
 //! surfaces (Dieci and Lopez; see [`Motion::Intersection`]), until a weight reaches 0 or 1
 //! and the state leaves one of the surfaces. A fourth region surface reached on a triple
-//! intersection is an [`Error::IntersectionSliding`]: sliding on four or more surfaces at once
-//! is not implemented.
+//! intersection is an [`Error::IntersectionSliding`] between declared region modes.
+//!
+//! ## Sliding on any number of switches
+//!
+//! A **switch** is a surface whose sign enters the fields directly, `σᵢ = sign(hᵢ)`
+//! ([`Model::switch_side`]; the `model!` macro's `sign(s)`). For fields affine in the
+//! switches' signs, `f = f₀ + Σᵢ σᵢ gᵢ` (Coulomb friction, relays, sliding-mode control),
+//! Filippov's set on the intersection of the switches `A` held is `f₀ + Σ uᵢ gᵢ`,
+//! `uᵢ ∈ [−1, 1]`, and the engine slides on any number of them ([`Motion::Held`], up to
+//! [`MAX_HELD`]) with Utkin's **equivalent control**: `u` solves `q + M u = 0`,
+//! `qⱼ = dhⱼ/dt|f₀`, `Mⱼᵢ = ∇hⱼ · gᵢ`, at every stage (`k + 1` evaluations of
+//! [`Model::field_with_signs`], `k (k + 1)` rates and an LU factorisation of `M`). A switch is
+//! left where its `uᵢ` reaches `±1`, to that side.
+//!
+//! Switches are held on up to three surfaces by the intersection construction above (the
+//! multilinear field, which on sign-affine fields is the same motion); where a fourth switch
+//! is reached, or a switch is reached or left while more than three are held, or the
+//! construction on two or three switches finds no motion, the engine decides which switches
+//! hold by the **active set** at that instant: `u ∈ [−1, 1]ᵏ` with `w = q + M u` and `wᵢ = 0`
+//! where `|uᵢ| < 1`, `wᵢ ≤ 0` where `uᵢ = −1`, `wᵢ ≥ 0` where `uᵢ = 1` (a box-constrained
+//! linear complementarity problem over the switches the state is on, Stewart's active-set
+//! view of Filippov systems). One event per switch whose motion changed is logged at that
+//! instant.
+//!
+//! The decision has exactly one solution for every state when `−M` is a P-matrix (decoupled
+//! relays; friction contacts whose own gains dominate their couplings). Where it is not, the
+//! forward solution of Filippov's inclusion may not be unique, and the engine does not pick
+//! one: for up to six switches it counts the solutions, and more than one (or none) is an
+//! [`Error::IntersectionSliding`] saying so; for more than six it takes the solution its
+//! least-index pivoting search reaches, the only one when `−M` is a P-matrix (which it does
+//! not verify), and a search that does not settle is the same error. Fields that are not
+//! affine in the signs of the switches (checked when the motion begins) end with that error
+//! beyond three switches.
 //!
 //! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
 //! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.
@@ -58,7 +89,7 @@ pub use event::{Event, EventKind};
 pub use model::{
     rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
 };
-pub use motion::{Contact, Intersection, Motion, NamedMotion, Side, Slide};
+pub use motion::{Contact, Held, Intersection, Motion, NamedMotion, Side, Slide, MAX_HELD};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
 pub use trajectory::{Failure, Sample, Stats, Termination, Trajectory};

@@ -13,6 +13,7 @@
 //! Everything is statically dimensioned (`N`, `S` are const generics) and dispatched statically:
 //! the engine is generic over the model, so a `match` on the mode inlines into the stepping loop.
 
+use crate::motion::Side;
 use core::fmt::{Debug, Display};
 use nalgebra::SVector;
 
@@ -266,6 +267,41 @@ pub trait Model<const N: usize, const S: usize> {
         x: &State<N>,
     ) -> FilippovVelocity<N> {
         self.filippov_point(i, alpha, beta, t, x).into()
+    }
+
+    /// The side of switch `i` in `mode`, or `None` (the default) when surface `i` is not a
+    /// switch of the model.
+    ///
+    /// A *switch* is a surface whose sign enters the fields directly: a field written with
+    /// `σᵢ = sign(hᵢ)` (dry friction `−F sign(v − v_belt)`, a relay `−sign(e)`), which the
+    /// mode carries as `σᵢ = ±1` ([`Model::field_with_signs`] evaluates it with any `σᵢ`).
+    /// A switch is watched both ways in every mode, and its crossing towards the other side
+    /// is the [`Transition::Switch`] to the mode with that side flipped (and nothing else
+    /// changed); towards the side the mode is on it is [`Transition::None`]. The `model!`
+    /// macro declares every surface written as `sign(s)` in a field.
+    fn switch_side(&self, mode: Self::Mode, i: usize) -> Option<Side> {
+        let _ = (mode, i);
+        None
+    }
+
+    /// The field of `mode` with `sign(hᵢ)` replaced by `signs[i]` for every switch `i` of the
+    /// model ([`Model::switch_side`]; the other entries are not read), or `None` (the default)
+    /// for a model without switches. With `signs[i]` the mode's own sides it is
+    /// [`Model::field`].
+    ///
+    /// The engine slides on the intersection of any number of switches with it, for fields
+    /// affine in the signs, `f = f₀ + Σᵢ σᵢ gᵢ`: there Filippov's set is `f₀ + Σᵢ uᵢ gᵢ`,
+    /// `uᵢ ∈ [−1, 1]`, and the sliding motion is the one with the *equivalent control* `u`
+    /// that keeps every held `hᵢ` at zero (see the crate docs).
+    fn field_with_signs(
+        &self,
+        mode: Self::Mode,
+        t: f64,
+        x: &State<N>,
+        signs: &[f64; S],
+    ) -> Option<State<N>> {
+        let _ = (mode, t, x, signs);
+        None
     }
 
     /// Which crossings of surface `i` are events while in `mode`.

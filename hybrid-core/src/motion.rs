@@ -113,6 +113,60 @@ impl<M: Copy> Intersection<M> {
     }
 }
 
+/// The most switches the engine holds at once ([`Held`]).
+pub const MAX_HELD: usize = 64 * HELD_WORDS;
+
+/// Words of the bitset of held switches.
+const HELD_WORDS: usize = 3;
+
+/// Filippov sliding on the intersection of any number of switches ([`Model::switch_side`]):
+/// the field `f₀ + Σᵢ uᵢ gᵢ` of a model affine in the switches' signs, with the *equivalent
+/// control* `u` that keeps every held `hᵢ` at zero ([`Motion::Held`]). The held switches are
+/// on their positive sides in `mode` (which means nothing); the others' sides are the ones the
+/// motion keeps.
+///
+/// [`Model::switch_side`]: crate::Model::switch_side
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Held<M> {
+    /// The mode whose sides of the other switches apply.
+    pub(crate) mode: M,
+    /// Bit `i % 64` of word `i / 64` set: switch `i` held.
+    pub(crate) held: [u64; HELD_WORDS],
+}
+
+impl<M: Copy> Held<M> {
+    /// Sliding on the switches `surfaces` (each `< MAX_HELD`) from `mode`.
+    pub(crate) fn new(mode: M, surfaces: impl IntoIterator<Item = usize>) -> Self {
+        let mut held = [0; HELD_WORDS];
+        for i in surfaces {
+            held[i / 64] |= 1 << (i % 64);
+        }
+        Held { mode, held }
+    }
+
+    /// The mode whose sides of the switches not held apply.
+    pub fn mode(&self) -> M {
+        self.mode
+    }
+}
+
+impl<M> Held<M> {
+    /// Whether switch `i` is held.
+    pub fn holds(&self, i: usize) -> bool {
+        i < MAX_HELD && self.held[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// The held switches, in increasing index.
+    pub fn surfaces(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..MAX_HELD).filter(|&i| self.holds(i))
+    }
+
+    /// How many switches are held.
+    pub fn count(&self) -> usize {
+        self.held.iter().map(|w| w.count_ones() as usize).sum()
+    }
+}
+
 /// Contact after impacts on the guard `surface`: the field of `mode` presses into it and the
 /// impacts accumulate, so the state stays on the guard and moves with `v = f_mode + μ d`
 /// ([`Motion::Constrained`]).
@@ -141,6 +195,9 @@ pub enum Motion<M> {
     /// Filippov sliding on the intersection of two or three region surfaces (codimension 2
     /// or 3; see the crate docs).
     Intersection(Intersection<M>),
+    /// Filippov sliding on the intersection of any number of switches, with the equivalent
+    /// control of a field affine in their signs (see the crate docs).
+    Held(Held<M>),
     /// Contact after impacts: the state stays on the guard and moves with `v = f_mode + μ d`,
     /// `d` the impact direction and `μ` the multiplier that keeps the contact (a follower
     /// riding its cam, a ball at rest on a floor; for every restitution).
@@ -155,6 +212,7 @@ impl<M: Copy> Motion<M> {
             Motion::Mode(m) => m,
             Motion::Filippov(s) => s.alpha,
             Motion::Intersection(i) => i.entered(),
+            Motion::Held(h) => h.mode,
             Motion::Constrained(c) => c.mode,
         }
     }
@@ -165,6 +223,7 @@ impl<M: Copy> Motion<M> {
         match *self {
             Motion::Mode(_) => None,
             Motion::Intersection(i) => Some(i.surfaces[0]),
+            Motion::Held(h) => h.surfaces().next(),
             Motion::Filippov(Slide { surface, .. })
             | Motion::Constrained(Contact { surface, .. }) => Some(surface),
         }
@@ -174,6 +233,7 @@ impl<M: Copy> Motion<M> {
     pub fn slides_on(&self, i: usize) -> bool {
         match self {
             Motion::Intersection(x) => x.surfaces().contains(&i),
+            Motion::Held(h) => h.holds(i),
             _ => self.sliding_surface() == Some(i),
         }
     }
@@ -190,6 +250,7 @@ impl<M: Copy> Motion<M> {
             Motion::Mode(_) => 0,
             Motion::Filippov(_) | Motion::Constrained(_) => 1,
             Motion::Intersection(i) => usize::from(i.count),
+            Motion::Held(h) => h.count(),
         }
     }
 
@@ -202,7 +263,8 @@ impl<M: Copy> Motion<M> {
 }
 
 impl<M: Debug> Display for Motion<M> {
-    /// `A` in a mode, `sliding(A|B on 0)`, `sliding(A|B|C|D on 0&1)`, `constrained(A on 0)`.
+    /// `A` in a mode, `sliding(A|B on 0)`, `sliding(A|B|C|D on 0&1)`, `sliding(A on 0&1&2&3)`
+    /// (held switches), `constrained(A on 0)`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         Display::fmt(&self.named(|_| None), f)
     }
@@ -254,6 +316,16 @@ impl<M: Debug, F: Fn(usize) -> Option<&'static str>> Display for NamedMotion<'_,
                 }
                 f.write_str(" on ")?;
                 for (j, &s) in x.surfaces[..usize::from(x.count)].iter().enumerate() {
+                    if j > 0 {
+                        f.write_str("&")?;
+                    }
+                    surface(f, s)?;
+                }
+                f.write_str(")")
+            }
+            Motion::Held(h) => {
+                write!(f, "sliding({:?} on ", h.mode)?;
+                for (j, s) in h.surfaces().enumerate() {
                     if j > 0 {
                         f.write_str("&")?;
                     }

@@ -189,6 +189,38 @@ impl ::hybrid::Model<1usize, 1usize> for Relay {
             _ => f64::NAN,
         }
     }
+    #[inline]
+    fn switch_side(
+        &self,
+        __mode: RelaySwitched,
+        __surface: usize,
+    ) -> ::core::option::Option<::hybrid::Side> {
+        __mode.side(__surface)
+    }
+    #[inline]
+    #[allow(unused_variables, clippy::let_and_return)]
+    fn field_with_signs(
+        &self,
+        __mode: RelaySwitched,
+        t: f64,
+        __x: &::hybrid::State<1usize>,
+        __signs: &[f64; 1usize],
+    ) -> ::core::option::Option<::hybrid::State<1usize>> {
+        let a: f64 = self.a;
+        let x: f64 = __x[0usize];
+        let __hybrid_switched: RelaySwitched = __mode;
+        let __mode: RelayMode = __hybrid_switched.mode;
+        let __hybrid_t: f64 = t;
+        let __hybrid_sign_s: f64 = __signs[0usize];
+        ::core::option::Option::Some(
+            match __mode {
+                RelayMode::On => {
+                    let __hybrid_d0: f64 = -__hybrid_sign_s + a;
+                    ::hybrid::State::<1usize>::from([__hybrid_d0])
+                }
+            },
+        )
+    }
     /// Exact rates `dh/dt = ∂h/∂t + ∇h·f`, differentiated by the macro; the central
     /// difference for surfaces it cannot differentiate.
     #[inline]

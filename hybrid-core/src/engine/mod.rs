@@ -24,6 +24,7 @@ mod seed;
 mod settle;
 mod slide;
 mod step;
+mod switches;
 mod tolerance;
 mod transition;
 mod zeno;

@@ -65,6 +65,12 @@ where
                     self.intersection_sliding(&surfaces[..usize::from(count)], reason),
                 ));
             }
+            Motion::Held(held) => {
+                // Not entered with this method (see `Engine::cross`).
+                let reason = "the seed's algorithm slides on one surface at a time";
+                let surfaces: Vec<usize> = held.surfaces().collect();
+                return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+            }
             Motion::Constrained(Contact {
                 surface,
                 mode,

@@ -103,6 +103,7 @@ where
         let before = self.motion;
         let (surface, mode, side) = match before {
             Motion::Mode(_) => return Ok(()),
+            Motion::Held(held) => return self.leave_switches(held),
             Motion::Intersection(Intersection {
                 surfaces,
                 count,
@@ -177,6 +178,10 @@ where
                             None => self.leave_ahead(before, except)?,
                         };
                         let Some(leave) = leave else {
+                            // Between switches, the equivalent control decides.
+                            if let Some(c) = self.switch_candidates(surfaces[j])? {
+                                return self.decide_switches(&c, &[], surfaces[j]);
+                            }
                             let reason = "no motion leaving the corner is consistent with the \
                                           fields around it";
                             return Err(Fault::from(

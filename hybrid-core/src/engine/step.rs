@@ -15,6 +15,7 @@ use crate::sliding::constrained::contact_velocity;
 use crate::sliding::constrained::ConstrainedStage;
 use crate::sliding::filippov::FilippovStage;
 use crate::sliding::filippov::{filippov_eval, FilippovEnd};
+use crate::sliding::held::{gains, HeldStage};
 use crate::sliding::intersection::onto_surfaces;
 use crate::sliding::intersection::{fold_step, IntersectionStage, FOLD_EXIT};
 use crate::sliding::StageEnd;
@@ -22,6 +23,7 @@ use crate::stepper::control::Controller;
 use crate::stepper::scaled_norm;
 use crate::stepper::Stepper;
 use crate::trajectory::Termination;
+use nalgebra::DVector;
 
 /// A step with an event is retried ending this fraction of the step past the event.
 const RETRY_MARGIN: f64 = 1e-3;
@@ -142,6 +144,12 @@ where
                     };
                     let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
                     let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
+                    (a.x, end, a.error)
+                }
+                Motion::Held(held) => {
+                    let mut stage = HeldStage { probe, held };
+                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Held(e))));
                     (a.x, end, a.error)
                 }
                 Motion::Constrained(Contact {
@@ -398,6 +406,38 @@ where
                     };
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
                     if scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3 {
+                        break;
+                    }
+                    self.x += dx;
+                    moved = true;
+                }
+                Ok(moved)
+            }
+            Motion::Held(held) => {
+                // Newton along the gains: `x − Σᵢ cᵢ gᵢ` with `M c = h` moves every held `hⱼ`
+                // by `−(M c)ⱼ = −hⱼ`.
+                let surfaces: Vec<usize> = held.surfaces().collect();
+                let mut moved = false;
+                for _ in 0..2 {
+                    let mut h = DVector::zeros(surfaces.len());
+                    for (hj, &s) in h.iter_mut().zip(&surfaces) {
+                        *hj = self.surface_here(s)?;
+                    }
+                    if h.iter().all(|&v| v == 0.0) {
+                        break;
+                    }
+                    let g = gains(&mut self.probe, held.mode(), &surfaces, self.t, &self.x)?;
+                    let Some(c) = g.m.lu().solve(&h) else {
+                        break;
+                    };
+                    let mut dx = State::<N>::zeros();
+                    for (gi, ci) in g.g.iter().zip(c.iter()) {
+                        dx -= gi * *ci;
+                    }
+                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+                    if !dx.iter().all(|v| v.is_finite())
+                        || scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3
+                    {
                         break;
                     }
                     self.x += dx;

@@ -52,6 +52,24 @@ where
         }
         if let Transition::Switch(next) = transition {
             let motion = self.motion;
+            // Switches: more than the multilinear construction's three, or any while
+            // sliding on held switches, are decided by the equivalent control.
+            let switches = if self.opt.sliding == SlidingMethod::Filippov {
+                self.switch_candidates(i)?
+            } else {
+                None
+            };
+            if let Some(c) = &switches {
+                if c.len() > MAX_SURFACES || matches!(motion, Motion::Held(_)) {
+                    return self.decide_switches(c, &[], i);
+                }
+            }
+            if let Motion::Held(held) = motion {
+                let mut surfaces: Vec<usize> = held.surfaces().collect();
+                surfaces.push(i);
+                let reason = "sliding on switches reaches a region surface between declared                               modes";
+                return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+            }
             match motion {
                 Motion::Filippov(Slide { alpha, .. })
                     if self.opt.sliding == SlidingMethod::Filippov
@@ -86,6 +104,9 @@ where
                 Motion::Intersection(Intersection {
                     surfaces, count, ..
                 }) => {
+                    if let Some(c) = &switches {
+                        return self.decide_switches(c, &[], i);
+                    }
                     let reason = if usize::from(count) < MAX_SURFACES {
                         "a further region surface is reached and the modes beyond it do not \
                          slide back to it"

@@ -1,14 +1,17 @@
 //! The sliding motions: each motion's velocity, the exit functions that end it, and the
 //! stages a step evaluates, for Filippov sliding on one surface ([`filippov`]), on an
-//! intersection of surfaces ([`intersection`]), and a contact along a guard after impacts
+//! intersection of surfaces ([`intersection`]), on the intersection of any number of switches
+//! ([`held`]), and a contact along a guard after impacts
 //! ([`constrained`]). The functions here dispatch on the [`Motion`] to those modules.
 
 pub(crate) mod constrained;
 pub(crate) mod filippov;
+pub(crate) mod held;
 pub(crate) mod intersection;
 
 use self::constrained::{contact_eval, contact_exits};
 use self::filippov::{filippov_eval, filippov_exits, FilippovEnd};
+use self::held::held_eval;
 use self::intersection::intersection_eval;
 use crate::error::Fault;
 use crate::eval::Probe;
@@ -25,6 +28,8 @@ pub(crate) enum StageEnd<const N: usize> {
     Filippov(FilippovEnd<N>),
     /// Sliding on an intersection: its exit values.
     Intersection(Exits),
+    /// Sliding on held switches: its exit values.
+    Held(Exits),
     /// A contact: its exit values.
     Contact(Exits),
 }
@@ -61,6 +66,10 @@ where
             let (v, exits) =
                 intersection_eval(probe, &surfaces, count, &modes, u8::from(branch), t, x)?;
             Ok((v, Some(StageEnd::Intersection(exits))))
+        }
+        Motion::Held(held) => {
+            let (v, exits) = held_eval(probe, held, t, x)?;
+            Ok((v, Some(StageEnd::Held(exits))))
         }
         Motion::Constrained(Contact {
             surface,
@@ -100,6 +109,7 @@ pub(crate) fn known_exits<M, const N: usize>(
             Some(filippov_exits(alpha_side, p))
         }
         (Motion::Intersection(Intersection { .. }), Some(StageEnd::Intersection(e)))
+        | (Motion::Held(_), Some(StageEnd::Held(e)))
         | (Motion::Constrained(Contact { .. }), Some(StageEnd::Contact(e))) => Some(*e),
         _ => None,
     }
@@ -125,6 +135,7 @@ where
 /// Exit functions of a sliding motion: each stays positive while the motion lasts (unused
 /// ones are `+∞`). Filippov: `[−s fαn, s fβn]` (α, β press into the surface), `s` the sign of
 /// `h` on α's side. On an intersection: `[λ₀, 1 − λ₀, λ₁, 1 − λ₁]` (see [`intersection`]).
+/// On held switches: `[minᵢ (1 − |uᵢ|)]` (see [`held`]).
 /// Constrained: `[d · dh/dt|f]` for a first-order contact, `[d · d²h/dt²|f]` for a
 /// second-order one ([`rate_change`]; the field presses into the guard in its direction `d`).
 pub(crate) fn exit_values<Md, const N: usize, const S: usize>(
@@ -145,6 +156,7 @@ where
             branch,
             ..
         }) => Ok(intersection_eval(probe, &surfaces, count, &modes, u8::from(branch), t, x)?.1),
+        Motion::Held(held) => Ok(held_eval(probe, held, t, x)?.1),
         Motion::Filippov(Slide {
             surface,
             alpha,

@@ -48,13 +48,19 @@ pub(crate) fn mode_type(def: &ModelDef) -> Ident {
 /// sides, `__hybrid_t` the time (which a reset's `let t = …;` cannot shadow) and every
 /// switch's `sign(s)` is bound to `±1.0`.
 pub(crate) fn switch_prelude(def: &ModelDef) -> TokenStream {
+    signs_prelude(def, |i| quote! { __hybrid_switched.__hybrid_sign(#i) })
+}
+
+/// [`switch_prelude`] with switch `i`'s `sign(s)` bound to `sign(i)` instead of its side.
+fn signs_prelude(def: &ModelDef, sign: impl Fn(usize) -> TokenStream) -> TokenStream {
     if def.switches.is_empty() {
         return quote! {};
     }
     let (ty, enum_name) = (mode_type(def), mode_enum(def));
     let signs = def.switches.iter().map(|&i| {
         let name = crate::switches::sign_ident(&def.surfaces[i].name);
-        quote! { let #name: f64 = __hybrid_switched.__hybrid_sign(#i); }
+        let value = sign(i);
+        quote! { let #name: f64 = #value; }
     });
     quote! {
         let __hybrid_switched: #ty = __mode;
@@ -125,10 +131,42 @@ pub fn expand(checked: &Checked) -> TokenStream {
     let s_count = def.surfaces.len();
     let bind = bindings(def);
     let prelude = switch_prelude(def);
-    let field_arms = checked
+    let field_arms: Vec<TokenStream> = checked
         .modes
         .iter()
-        .map(|m| field_arm(&enum_name, n, def, m));
+        .map(|m| field_arm(&enum_name, n, def, m))
+        .collect();
+    let switch_fns = if def.switches.is_empty() {
+        quote! {}
+    } else {
+        let signs = signs_prelude(def, |i| quote! { __signs[#i] });
+        quote! {
+            #[inline]
+            fn switch_side(
+                &self,
+                __mode: #mode_ty,
+                __surface: usize,
+            ) -> ::core::option::Option<::__hybrid_root::Side> {
+                __mode.side(__surface)
+            }
+
+            #[inline]
+            #[allow(unused_variables, clippy::let_and_return)]
+            fn field_with_signs(
+                &self,
+                __mode: #mode_ty,
+                t: f64,
+                __x: &::__hybrid_root::State<#n>,
+                __signs: &[f64; #s_count],
+            ) -> ::core::option::Option<::__hybrid_root::State<#n>> {
+                #bind
+                #signs
+                ::core::option::Option::Some(match __mode {
+                    #(#field_arms)*
+                })
+            }
+        }
+    };
     let surface_arms = def.surfaces.iter().enumerate().map(|(i, s)| {
         let expr = &s.expr;
         quote_spanned! {expr.span()=> #i => { let __hybrid_h: f64 = #expr; __hybrid_h } }
@@ -329,6 +367,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
                     _ => f64::NAN,
                 }
             }
+
+            #switch_fns
 
             #surface_rate
 

@@ -1,0 +1,213 @@
+//! Sliding on the intersection of any number of switches: which switches hold at an instant
+//! where one is reached or left (the active-set decision of [`crate::sliding::held`]), and
+//! the events it logs.
+
+use super::Engine;
+use crate::error::Fault;
+use crate::event::EventKind;
+use crate::model::{Direction, Model, Transition, Watch};
+use crate::motion::{Held, Motion, Side, MAX_HELD};
+use crate::sliding::held::{affine, decide, gains, Hold};
+use crate::stepper::Stepper;
+
+/// How near its bound a control `uᵢ` must be at a located exit for switch `i` to be left there
+/// (the located point is just past the exit; a second control within this of its bound leaves
+/// at the same instant).
+const EXIT_BAND: f64 = 1e-9;
+
+impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    /// The switches a crossing of switch `i` decides on: those the motion slides on, `i`, and
+    /// every other switch the state is on too (within `surface_tol`) that the mode watches
+    /// both ways. `None` when `i`, or a surface the motion slides on, is not a switch.
+    pub(super) fn switch_candidates(&mut self, i: usize) -> Result<Option<Vec<usize>>, Fault> {
+        let m = self.motion.base_mode();
+        let model = self.probe.model;
+        if model.switch_side(m, i).is_none() {
+            return Ok(None);
+        }
+        let mut set = Vec::new();
+        for s in 0..S {
+            let on = if self.motion.slides_on(s) {
+                if model.switch_side(m, s).is_none() {
+                    return Ok(None);
+                }
+                true
+            } else {
+                s == i
+                    || (model.switch_side(m, s).is_some()
+                        && model.watch(m, s) == Watch::Either
+                        && self.surface_here(s)?.abs() <= self.opt.surface_tol)
+            };
+            if on {
+                set.push(s);
+            }
+        }
+        Ok(Some(set))
+    }
+
+    /// `m` with switch `i` on `side`: by the crossing of `i` towards that side.
+    fn with_switch_side(&self, m: Md::Mode, i: usize, side: Side) -> Md::Mode {
+        let model = self.probe.model;
+        if model.switch_side(m, i) == Some(side) {
+            return m;
+        }
+        let d = match side {
+            Side::Positive => Direction::Rising,
+            Side::Negative => Direction::Falling,
+        };
+        match model.transition(m, i, d, self.t, &self.x) {
+            Transition::Switch(n) if model.switch_side(n, i) == Some(side) => n,
+            _ => m,
+        }
+    }
+
+    /// Decides which of the switches `candidates` hold at the current point, after the
+    /// switches `leaving` have been left to their sides, and moves on with the motion that
+    /// follows: sliding on the held ones ([`Motion::Held`]) or the mode with every side set.
+    /// `cause` is the switch whose crossing (or exit) asked. Logs one event per switch whose
+    /// motion changed, at the same instant: slides that ended, then crossings, then slides
+    /// that began (each in surface order); the first names the motion before, every one the
+    /// motion after.
+    pub(super) fn decide_switches(
+        &mut self,
+        candidates: &[usize],
+        leaving: &[(usize, Side)],
+        cause: usize,
+    ) -> Result<(), Fault> {
+        let before = self.motion;
+        let old_sides = self.sides;
+        let mut all: Vec<usize> = candidates
+            .iter()
+            .copied()
+            .chain(leaving.iter().map(|l| l.0))
+            .collect();
+        all.sort_unstable();
+        if all.iter().any(|&s| s >= MAX_HELD) {
+            let reason = "a switch of index MAX_HELD or beyond is reached";
+            return Err(Fault::from(self.intersection_sliding(&all, reason)));
+        }
+        let mut mode = before.base_mode();
+        for &(i, side) in leaving {
+            mode = self.with_switch_side(mode, i, side);
+            self.sides[i] = side.as_i8();
+        }
+        let (t, x) = (self.t, self.x);
+        let set = if candidates.is_empty() {
+            Vec::new()
+        } else {
+            let g = gains(&mut self.probe, mode, candidates, t, &x)?;
+            if !affine(&mut self.probe, mode, &g, t, &x)? {
+                let reason = "the fields are not affine in the signs of the switches reached, \
+                              and the engine slides on more than three surfaces only for fields \
+                              that are";
+                return Err(Fault::from(self.intersection_sliding(candidates, reason)));
+            }
+            // The search starts from the motion before: the switches slid on held, the one
+            // reached held, the others on their sides.
+            let start: Vec<Hold> = candidates
+                .iter()
+                .map(|&s| match self.sides[s] {
+                    _ if before.slides_on(s) || s == cause => Hold::Held,
+                    v if v < 0 => Hold::Negative,
+                    v if v > 0 => Hold::Positive,
+                    _ => Hold::Held,
+                })
+                .collect();
+            match decide(&g.m, &g.q, &start) {
+                Ok(set) => set,
+                Err(reason) => {
+                    return Err(Fault::from(self.intersection_sliding(candidates, reason)))
+                }
+            }
+        };
+        let mut held = Vec::new();
+        for (&s, h) in candidates.iter().zip(&set) {
+            match h {
+                Hold::Held => {
+                    // A held switch's side means nothing; the mode keeps it positive.
+                    mode = self.with_switch_side(mode, s, Side::Positive);
+                    held.push(s);
+                    if self.sides[s] == 0 {
+                        self.sides[s] = 1;
+                    }
+                }
+                Hold::Negative | Hold::Positive => {
+                    let side = if *h == Hold::Negative {
+                        Side::Negative
+                    } else {
+                        Side::Positive
+                    };
+                    mode = self.with_switch_side(mode, s, side);
+                    self.sides[s] = side.as_i8();
+                }
+            }
+        }
+        self.motion = if held.is_empty() {
+            Motion::Mode(mode)
+        } else {
+            Motion::Held(Held::new(mode, held))
+        };
+        let _ = self.project(None)?;
+        let mut changes: Vec<(EventKind, usize)> = Vec::new();
+        for &s in &all {
+            match (before.slides_on(s), self.motion.slides_on(s)) {
+                (true, false) => changes.push((EventKind::SlidingEnd, s)),
+                (false, true) => changes.push((EventKind::SlidingStart, s)),
+                (false, false) if old_sides[s] != self.sides[s] => {
+                    changes.push((EventKind::Crossing, s));
+                }
+                _ => {}
+            }
+        }
+        let rank = |k: EventKind| match k {
+            EventKind::SlidingEnd => 0,
+            EventKind::Crossing => 1,
+            _ => 2,
+        };
+        changes.sort_by_key(|&(k, s)| (rank(k), s));
+        let mut prior = before;
+        for (kind, s) in changes {
+            self.log(s, kind, prior)?;
+            prior = self.motion;
+        }
+        Ok(())
+    }
+
+    /// Ends sliding on held switches at a located exit: every switch whose control is at its
+    /// bound (within [`EXIT_BAND`]; at least the one nearest to it) is left to the side of its
+    /// sign, and the others are decided again ([`Self::decide_switches`]).
+    pub(super) fn leave_switches(&mut self, held: Held<Md::Mode>) -> Result<(), Fault> {
+        let surfaces: Vec<usize> = held.surfaces().collect();
+        let (t, x) = (self.t, self.x);
+        let g = gains(&mut self.probe, held.mode(), &surfaces, t, &x)?;
+        let Some(u) = g.control() else {
+            let reason = "the switches' gains on the intersection are singular: no control \
+                          keeps the state on all of them";
+            return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+        };
+        let nearest = u
+            .iter()
+            .map(|u| 1.0 - u.abs())
+            .fold(f64::INFINITY, f64::min);
+        let mut leaving = Vec::new();
+        let mut staying = Vec::new();
+        for (&s, &ui) in surfaces.iter().zip(u.iter()) {
+            if 1.0 - ui.abs() <= nearest.max(0.0) + EXIT_BAND {
+                let side = if ui > 0.0 {
+                    Side::Positive
+                } else {
+                    Side::Negative
+                };
+                leaving.push((s, side));
+            } else {
+                staying.push(s);
+            }
+        }
+        let cause = leaving[0].0;
+        self.decide_switches(&staying, &leaving, cause)
+    }
+}

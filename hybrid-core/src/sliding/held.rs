@@ -1,0 +1,435 @@
+//! Filippov sliding on the intersection of any number `k` of switches: Utkin's equivalent
+//! control for fields affine in the switches' signs, and the active-set decision of which
+//! switches hold (a box-constrained linear complementarity problem).
+//!
+//! A switch `i` enters the fields through `σᵢ = sign(hᵢ)` ([`Model::switch_side`]). Where the
+//! fields are affine in the signs of the switches `A` held,
+//!
+//! ```text
+//! f(σ) = f₀ + Σ_{i∈A} σᵢ gᵢ,
+//! ```
+//!
+//! Filippov's set on the intersection `{hᵢ = 0, i ∈ A}` is `f₀ + Σ uᵢ gᵢ`, `uᵢ ∈ [−1, 1]`, and
+//! the sliding motion is the one tangent to every held surface: with `qⱼ = dhⱼ/dt|f₀` and
+//! `Mⱼᵢ = ∇hⱼ · gᵢ`, the *equivalent control* `u` solves the `k × k` system
+//!
+//! ```text
+//! q + M u = 0,    v = f₀ + Σᵢ uᵢ gᵢ.
+//! ```
+//!
+//! `f₀` is the field with the held signs zero ([`Model::field_with_signs`]) and `gᵢ` the
+//! difference of the field with `σᵢ = 1` from it: `k + 1` field evaluations and `k (k + 1)`
+//! rates per stage, and an LU factorisation of `M`. The motion holds while every `uᵢ` stays
+//! in `(−1, 1)`; its exit function is `minᵢ (1 − |uᵢ|)`, and where it reaches zero switch `i`
+//! is left to the side of `sign(uᵢ)`.
+//!
+//! Which switches hold at an instant where several are reached (or left) is the box
+//! complementarity problem: find `u ∈ [−1, 1]ᵏ` with `w = q + M u` such that `w_i = 0` where
+//! `|uᵢ| < 1`, `wᵢ ≤ 0` where `uᵢ = −1` (the state moves into the negative side) and `wᵢ ≥ 0`
+//! where `uᵢ = 1`. It has exactly one solution for every `q` when `−M` is a P-matrix (all
+//! principal minors positive: decoupled relays, friction contacts whose gains dominate their
+//! couplings); [`active_set`] finds it by principal pivoting with the least-index rule
+//! (Murty's scheme, which terminates for P-matrices). Otherwise Filippov's solution may not
+//! be unique, and [`decide`] reports it for up to [`ENUMERATED`] switches, whose solutions it
+//! counts (where `−M` is not diagonally dominant, a P-matrix); beyond, it takes the solution
+//! the search reaches (see the crate docs).
+
+use crate::error::{Error, Fault};
+use crate::eval::{all_finite, at, Probe};
+use crate::model::{Model, State};
+use crate::motion::{Exits, Held, Motion, MAX_SURFACES};
+use crate::stepper::Rhs;
+use nalgebra::{DMatrix, DVector};
+
+/// The most switches whose solutions [`decide`] enumerates (`3ᵏ` classifications).
+pub(crate) const ENUMERATED: usize = 6;
+
+/// The field of a sliding motion on switches, split by their signs at one point.
+pub(crate) struct Gains<const N: usize> {
+    /// The switches, in increasing index.
+    pub surfaces: Vec<usize>,
+    /// `f₀`: the field with the signs of `surfaces` zero.
+    pub f0: State<N>,
+    /// `gᵢ`: the field with `σᵢ = 1` less `f₀`, for each of `surfaces`.
+    pub g: Vec<State<N>>,
+    /// `Mⱼᵢ = ∇hⱼ · gᵢ` (row `j`, column `i`, both over `surfaces`).
+    pub m: DMatrix<f64>,
+    /// `qⱼ = dhⱼ/dt` along `f₀`.
+    pub q: DVector<f64>,
+}
+
+impl<const N: usize> Gains<N> {
+    /// The velocity `f₀ + Σᵢ uᵢ gᵢ` of the controls `u`.
+    pub(crate) fn velocity(&self, u: &DVector<f64>) -> State<N> {
+        let mut v = self.f0;
+        for (g, u) in self.g.iter().zip(u.iter()) {
+            v += g * *u;
+        }
+        v
+    }
+
+    /// The equivalent control: `u` with `q + M u = 0`, or `None` where `M` is singular.
+    pub(crate) fn control(&self) -> Option<DVector<f64>> {
+        let u = self.m.clone().lu().solve(&(-&self.q))?;
+        u.iter().all(|v| v.is_finite()).then_some(u)
+    }
+}
+
+/// The signs `σ` of every switch of `mode` (0 for the surfaces that are not switches and for
+/// `zero`).
+fn signs<Md, const N: usize, const S: usize>(model: &Md, mode: Md::Mode, zero: &[usize]) -> [f64; S]
+where
+    Md: Model<N, S>,
+{
+    let mut s = [0.0; S];
+    for (i, v) in s.iter_mut().enumerate() {
+        if let Some(side) = model.switch_side(mode, i) {
+            *v = side.sign();
+        }
+    }
+    for &i in zero {
+        s[i] = 0.0;
+    }
+    s
+}
+
+/// The field of `mode` with the signs `signs`, counted and checked.
+fn field_with<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    mode: Md::Mode,
+    t: f64,
+    x: &State<N>,
+    signs: &[f64; S],
+) -> Result<State<N>, Fault>
+where
+    Md: Model<N, S>,
+{
+    probe.stats.field_evaluations += 1;
+    match probe.model.field_with_signs(mode, t, x, signs) {
+        Some(f) if all_finite(&f, []) => Ok(f),
+        Some(_) => Err(Fault::from(Error::NonFiniteField(at(
+            probe.model,
+            t,
+            &Motion::Mode(mode),
+            x,
+        )))),
+        None => Err(Fault::from(Error::IntersectionSliding {
+            surfaces: Vec::new(),
+            reason: "the model declares switches but does not evaluate its fields with given \
+                     signs (`Model::field_with_signs`)",
+            at: at(probe.model, t, &Motion::Mode(mode), x),
+        })),
+    }
+}
+
+/// The split `f₀ + Σ σᵢ gᵢ` of `mode`'s field in the signs of `surfaces` at `(t, x)`, with
+/// `M` and `q` (module docs): `k + 1` fields and `k (k + 1)` rates.
+pub(crate) fn gains<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    mode: Md::Mode,
+    surfaces: &[usize],
+    t: f64,
+    x: &State<N>,
+) -> Result<Gains<N>, Fault>
+where
+    Md: Model<N, S>,
+{
+    let k = surfaces.len();
+    let mut s = signs(probe.model, mode, surfaces);
+    let f0 = field_with(probe, mode, t, x, &s)?;
+    let mut q = DVector::zeros(k);
+    for (qj, &j) in q.iter_mut().zip(surfaces) {
+        *qj = probe.rate(mode, j, t, x, &f0)?;
+    }
+    let mut g = Vec::with_capacity(k);
+    let mut m = DMatrix::zeros(k, k);
+    for (c, &i) in surfaces.iter().enumerate() {
+        s[i] = 1.0;
+        let fi = field_with(probe, mode, t, x, &s)?;
+        s[i] = 0.0;
+        for (r, &j) in surfaces.iter().enumerate() {
+            m[(r, c)] = probe.rate(mode, j, t, x, &fi)? - q[r];
+        }
+        g.push(fi - f0);
+    }
+    Ok(Gains {
+        surfaces: surfaces.to_vec(),
+        f0,
+        g,
+        m,
+        q,
+    })
+}
+
+/// Whether `mode`'s field is affine in the signs of `surfaces` at `(t, x)`, from its split
+/// `gains` there: `f(σᵢ = −1) = f₀ − gᵢ` for every switch and
+/// `f(σᵢ = σⱼ = 1) = f₀ + gᵢ + gⱼ` for every pair, to `10⁻⁹` of the fields' size (`k (k + 1)/2`
+/// further fields; at the entry of a motion only).
+pub(crate) fn affine<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    mode: Md::Mode,
+    gains: &Gains<N>,
+    t: f64,
+    x: &State<N>,
+) -> Result<bool, Fault>
+where
+    Md: Model<N, S>,
+{
+    let surfaces = &gains.surfaces;
+    let scale = 1.0 + gains.f0.amax() + gains.g.iter().map(|g| g.amax()).fold(0.0, f64::max);
+    let close = |a: &State<N>, b: &State<N>| (a - b).amax() <= 1e-9 * scale;
+    let mut s = signs(probe.model, mode, surfaces);
+    for (c, &i) in surfaces.iter().enumerate() {
+        s[i] = -1.0;
+        let minus = field_with(probe, mode, t, x, &s)?;
+        if !close(&minus, &(gains.f0 - gains.g[c])) {
+            return Ok(false);
+        }
+        s[i] = 1.0;
+        for (d, &j) in surfaces.iter().enumerate().skip(c + 1) {
+            s[j] = 1.0;
+            let both = field_with(probe, mode, t, x, &s)?;
+            s[j] = 0.0;
+            if !close(&both, &(gains.f0 + gains.g[c] + gains.g[d])) {
+                return Ok(false);
+            }
+        }
+        s[i] = 0.0;
+    }
+    Ok(true)
+}
+
+/// The velocity of sliding on the held switches at `(t, x)` and its exit values: the first is
+/// `minᵢ (1 − |uᵢ|)`, the others unused (`+∞`).
+pub(crate) fn held_eval<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, Exits), Fault>
+where
+    Md: Model<N, S>,
+{
+    let surfaces: Vec<usize> = held.surfaces().collect();
+    let gains = gains(probe, held.mode, &surfaces, t, x)?;
+    let Some(u) = gains.control() else {
+        return Err(Fault::from(Error::IntersectionSliding {
+            surfaces: Vec::new(),
+            reason: "the switches' gains on the intersection are singular: no control keeps \
+                     the state on all of them",
+            at: at(probe.model, t, &Motion::Held(held), x),
+        }));
+    };
+    let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
+    exits[0] = u
+        .iter()
+        .map(|u| 1.0 - u.abs())
+        .fold(f64::INFINITY, f64::min);
+    Ok((gains.velocity(&u), exits))
+}
+
+/// The stages of a step sliding on held switches, each leaving its exit values.
+pub(crate) struct HeldStage<'a, 'm, Md, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    pub probe: &'a mut Probe<'m, Md, N, S>,
+    pub held: Held<Md::Mode>,
+}
+
+impl<Md, const N: usize, const S: usize> Rhs<N> for HeldStage<'_, '_, Md, N, S>
+where
+    Md: Model<N, S>,
+{
+    type Extra = Exits;
+
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Fault> {
+        held_eval(self.probe, self.held, t, x)
+    }
+
+    /// `N − k`: the motion keeps the state on `k` surfaces.
+    fn degrees_of_freedom(&self) -> usize {
+        N.saturating_sub(self.held.count()).max(1)
+    }
+}
+
+/// Where a switch is in a solution of the box complementarity problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Hold {
+    /// `u = −1`: on the negative side, moving into it (`w ≤ 0`).
+    Negative,
+    /// `|u| < 1`: held (`w = 0`).
+    Held,
+    /// `u = 1`: on the positive side, moving into it (`w ≥ 0`).
+    Positive,
+}
+
+impl Hold {
+    fn bound(self) -> f64 {
+        match self {
+            Hold::Negative => -1.0,
+            Hold::Held => 0.0,
+            Hold::Positive => 1.0,
+        }
+    }
+}
+
+/// The controls and rates `(u, w = q + M u)` of the classification `set`, or `None` where the
+/// held block of `M` is singular.
+fn solve_set(
+    m: &DMatrix<f64>,
+    q: &DVector<f64>,
+    set: &[Hold],
+) -> Option<(DVector<f64>, DVector<f64>)> {
+    let k = set.len();
+    let free: Vec<usize> = (0..k).filter(|&i| set[i] == Hold::Held).collect();
+    let mut u = DVector::from_iterator(k, set.iter().map(|h| h.bound()));
+    if !free.is_empty() {
+        let a = DMatrix::from_fn(free.len(), free.len(), |r, c| m[(free[r], free[c])]);
+        let rest = q + m * &u;
+        let b = DVector::from_iterator(free.len(), free.iter().map(|&r| -rest[r]));
+        let uf = a.lu().solve(&b)?;
+        for (&i, v) in free.iter().zip(uf.iter()) {
+            u[i] = *v;
+        }
+    }
+    let w = q + m * &u;
+    (u.iter().chain(w.iter()).all(|v| v.is_finite())).then_some((u, w))
+}
+
+/// Tolerances of a solution's controls and rates: `10⁻⁹` of 1, and of `‖q‖∞ + ‖M‖∞`.
+fn tolerances(m: &DMatrix<f64>, q: &DVector<f64>) -> (f64, f64) {
+    (1e-9, 1e-9 * (q.amax() + m.amax()).max(f64::MIN_POSITIVE))
+}
+
+/// The first switch (least index) at which `set` violates the complementarity conditions,
+/// with the classification it moves to.
+fn violation(
+    set: &[Hold],
+    u: &DVector<f64>,
+    w: &DVector<f64>,
+    tol: (f64, f64),
+) -> Option<(usize, Hold)> {
+    (0..set.len()).find_map(|i| match set[i] {
+        Hold::Held if u[i] < -1.0 - tol.0 => Some((i, Hold::Negative)),
+        Hold::Held if u[i] > 1.0 + tol.0 => Some((i, Hold::Positive)),
+        Hold::Negative if w[i] > tol.1 => Some((i, Hold::Held)),
+        Hold::Positive if w[i] < -tol.1 => Some((i, Hold::Held)),
+        _ => None,
+    })
+}
+
+/// The solution of the box complementarity problem `(M, q)` (module docs) reached from the
+/// classification `start` by principal pivoting with the least-index rule, or `None` where
+/// the search finds no solution within `100 + 10 k²` pivots (or meets a singular block).
+pub(crate) fn active_set(m: &DMatrix<f64>, q: &DVector<f64>, start: &[Hold]) -> Option<Vec<Hold>> {
+    let tol = tolerances(m, q);
+    let mut set = start.to_vec();
+    let k = set.len();
+    for _ in 0..100 + 10 * k * k {
+        let (u, w) = solve_set(m, q, &set)?;
+        match violation(&set, &u, &w, tol) {
+            None => return Some(set),
+            Some((i, next)) => set[i] = next,
+        }
+    }
+    None
+}
+
+/// How many classifications of the `k ≤ ENUMERATED` switches solve `(M, q)` (up to two).
+fn solutions(m: &DMatrix<f64>, q: &DVector<f64>) -> usize {
+    let k = q.len();
+    let tol = tolerances(m, q);
+    let mut found = 0;
+    for code in 0..3usize.pow(k as u32) {
+        let set: Vec<Hold> = (0..k)
+            .map(|i| match code / 3usize.pow(i as u32) % 3 {
+                0 => Hold::Negative,
+                1 => Hold::Held,
+                _ => Hold::Positive,
+            })
+            .collect();
+        if let Some((u, w)) = solve_set(m, q, &set) {
+            if violation(&set, &u, &w, tol).is_none() {
+                found += 1;
+                if found > 1 {
+                    break;
+                }
+            }
+        }
+    }
+    found
+}
+
+/// Whether `−M` is strictly diagonally dominant by rows with a positive diagonal (so a
+/// P-matrix: the problem has one solution for every `q`).
+fn dominant(m: &DMatrix<f64>) -> bool {
+    (0..m.nrows()).all(|r| {
+        let off: f64 = (0..m.ncols())
+            .filter(|&c| c != r)
+            .map(|c| m[(r, c)].abs())
+            .sum();
+        -m[(r, r)] > off
+    })
+}
+
+/// The active-set decision on `(M, q)` from `start`: the solution, or why there is not one
+/// unique solution. Up to [`ENUMERATED`] switches the solutions are counted unless `−M` is
+/// diagonally dominant; beyond, the solution is the one the search reaches.
+pub(crate) fn decide(
+    m: &DMatrix<f64>,
+    q: &DVector<f64>,
+    start: &[Hold],
+) -> Result<Vec<Hold>, &'static str> {
+    let set = active_set(m, q, start);
+    if q.len() <= ENUMERATED && !dominant(m) {
+        match solutions(m, q) {
+            0 => return Err("no combination of the switches' sides and sliding is consistent with their fields"),
+            1 => {}
+            _ => {
+                return Err("Filippov's solution is not unique here: more than one combination of the \
+                            switches' sides and sliding is consistent with their fields (the matrix of \
+                            their gains is not a P-matrix up to sign)")
+            }
+        }
+    }
+    set.ok_or(
+        "the active-set search over the switches did not settle (the matrix of their gains is \
+               not a P-matrix up to sign)",
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{active_set, decide, Hold};
+    use nalgebra::{DMatrix, DVector};
+
+    #[test]
+    fn decoupled_relays_hold_where_their_drive_is_inside_the_box() {
+        // hᵢ' = qᵢ − uᵢ: held with u = q where |q| < 1, else on the side q pushes to.
+        let m = DMatrix::from_diagonal(&DVector::from_element(3, -1.0));
+        let q = DVector::from_vec(vec![0.5, 1.5, -2.0]);
+        let set = decide(&m, &q, &[Hold::Held; 3]).unwrap();
+        assert_eq!(set, vec![Hold::Held, Hold::Positive, Hold::Negative]);
+    }
+
+    #[test]
+    fn a_coupled_p_matrix_is_solved_from_any_start() {
+        let m = DMatrix::from_row_slice(3, 3, &[-2.0, 0.5, 0.3, 0.4, -1.5, 0.9, -0.2, 0.6, -1.0]);
+        let q = DVector::from_vec(vec![0.3, 2.0, -0.1]);
+        let reference = decide(&m, &q, &[Hold::Held; 3]).unwrap();
+        for start in [[Hold::Negative; 3], [Hold::Positive; 3]] {
+            assert_eq!(active_set(&m, &q, &start).unwrap(), reference);
+        }
+    }
+
+    #[test]
+    fn a_repelling_switch_has_two_solutions_and_is_reported() {
+        // h' = q + u with |q| < 1: both sides are consistent (and so is u = −q).
+        let m = DMatrix::from_element(1, 1, 1.0);
+        let q = DVector::from_element(1, 0.25);
+        assert!(decide(&m, &q, &[Hold::Held])
+            .unwrap_err()
+            .contains("not unique"));
+    }
+}

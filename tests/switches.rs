@@ -1,0 +1,535 @@
+//! Sliding on the intersection of many switches (equivalent control): decoupled relays
+//! `k = 1 … 64` against their closed forms, and chains of masses on a belt with Coulomb
+//! friction against the closed-form stick time and the reduced ODE of the partly stuck chain.
+
+use hybrid::{simulate, Direction, EventKind, Model, Options, Side, State, Transition, Watch};
+
+/// The sides of `k ≤ 64` switches, bit `i` set on the positive side of switch `i`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Sides(u64);
+
+impl Sides {
+    fn sign(self, i: usize) -> f64 {
+        if self.0 >> i & 1 == 1 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+
+    fn with(self, i: usize, side: Side) -> Sides {
+        match side {
+            Side::Positive => Sides(self.0 | 1 << i),
+            Side::Negative => Sides(self.0 & !(1 << i)),
+        }
+    }
+
+    fn all_positive(k: usize) -> Sides {
+        Sides(if k == 64 { u64::MAX } else { (1 << k) - 1 })
+    }
+}
+
+/// `K` decoupled relays with ramping drifts, `xᵢ' = cᵢ + b t − sign(xᵢ)`, hand-written with
+/// the switch contract.
+struct Relays<const K: usize> {
+    c: [f64; K],
+    b: f64,
+}
+
+impl<const K: usize> Relays<K> {
+    fn new() -> Self {
+        // Drifts spread over (−0.9, 0.5), in an order unlike the index.
+        let c = core::array::from_fn(|i| -0.9 + 1.4 * ((i * 37 % K) as f64 + 0.5) / K as f64);
+        Relays { c, b: 0.1 }
+    }
+
+    fn x0(&self) -> State<K> {
+        State::<K>::from_fn(|i, _| 0.2 + 0.3 * ((i * 11 % K) as f64 + 0.5) / K as f64)
+    }
+
+    fn drifts(&self, signs: impl Fn(usize) -> f64, t: f64) -> State<K> {
+        State::<K>::from_fn(|i, _| self.c[i] + self.b * t - signs(i))
+    }
+}
+
+impl<const K: usize> Model<K, K> for Relays<K> {
+    type Mode = Sides;
+
+    fn field(&self, mode: Sides, t: f64, _x: &State<K>) -> State<K> {
+        self.drifts(|i| mode.sign(i), t)
+    }
+
+    fn field_with_signs(
+        &self,
+        _mode: Sides,
+        t: f64,
+        _x: &State<K>,
+        signs: &[f64; K],
+    ) -> Option<State<K>> {
+        Some(self.drifts(|i| signs[i], t))
+    }
+
+    fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
+        Some(if mode.sign(i) > 0.0 {
+            Side::Positive
+        } else {
+            Side::Negative
+        })
+    }
+
+    fn surface(&self, i: usize, _t: f64, x: &State<K>) -> f64 {
+        x[i]
+    }
+
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<K>, f: &State<K>) -> f64 {
+        f[i]
+    }
+
+    fn watch(&self, _mode: Sides, _i: usize) -> Watch {
+        Watch::Either
+    }
+
+    fn transition(
+        &self,
+        mode: Sides,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        _x: &State<K>,
+    ) -> Transition<Sides, K> {
+        let next = mode.with(i, Side::after(d));
+        if next == mode {
+            Transition::None
+        } else {
+            Transition::Switch(next)
+        }
+    }
+}
+
+/// Relay `i` falls from `x₀ > 0` with `x' = cᵢ − 1 + b t` to `x = 0` at the smaller root of
+/// `b t²/2 + (cᵢ − 1) t + x₀`, holds it with the control `uᵢ = cᵢ + b t` until that reaches 1
+/// at `(1 − cᵢ)/b`, and leaves it tangentially, `x = b (t − (1 − cᵢ)/b)²/2` after. Every relay
+/// holds before any lets go, so at the middle all `K` are held at once.
+fn relays_hold_and_let_go<const K: usize>() {
+    let r = Relays::<K>::new();
+    let x0 = r.x0();
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let t_end = 25.0;
+    let traj = simulate(&r, Sides::all_positive(K), 0.0, x0, t_end, &opts)
+        .unwrap_or_else(|f| panic!("K = {K}: {}", f.error));
+    let reach: Vec<f64> = (0..K)
+        .map(|i| {
+            let (a, b) = (r.c[i] - 1.0, r.b);
+            (-a - (a * a - 2.0 * b * x0[i]).sqrt()) / b
+        })
+        .collect();
+    let leave: Vec<f64> = (0..K).map(|i| (1.0 - r.c[i]) / r.b).collect();
+    assert!(
+        reach.iter().fold(0.0f64, |a, &b| a.max(b))
+            < leave.iter().fold(f64::INFINITY, |a, &b| a.min(b))
+    );
+    for i in 0..K {
+        let starts: Vec<f64> = traj
+            .events
+            .iter()
+            .filter(|e| e.surface == i && e.kind == EventKind::SlidingStart)
+            .map(|e| e.t)
+            .collect();
+        let ends: Vec<f64> = traj
+            .events
+            .iter()
+            .filter(|e| e.surface == i && e.kind == EventKind::SlidingEnd)
+            .map(|e| e.t)
+            .collect();
+        assert_eq!(starts.len(), 1, "K = {K}, relay {i}: {starts:?}");
+        assert_eq!(ends.len(), 1, "K = {K}, relay {i}: {ends:?}");
+        // Event times to the root tolerance of tight options.
+        assert!(
+            (starts[0] - reach[i]).abs() < 1e-8,
+            "K = {K}, relay {i}: {} vs {}",
+            starts[0],
+            reach[i]
+        );
+        assert!(
+            (ends[0] - leave[i]).abs() < 1e-7,
+            "K = {K}, relay {i}: {} vs {}",
+            ends[0],
+            leave[i]
+        );
+        let expected = r.b * (t_end - leave[i]).powi(2) / 2.0;
+        assert!(
+            (traj.last.x[i] - expected).abs() < 1e-7 * (1.0 + expected),
+            "K = {K}, relay {i}: {} vs {expected}",
+            traj.last.x[i]
+        );
+    }
+    assert_eq!(traj.events.len(), 2 * K, "K = {K}");
+    // Held relays stay on their surfaces.
+    for s in &traj.steps {
+        for i in 0..K {
+            if s.motion.slides_on(i) {
+                assert!(s.x[i].abs() < 1e-10, "K = {K}: {s:?}");
+            }
+        }
+    }
+    let most = traj
+        .steps
+        .iter()
+        .map(|s| s.motion.codimension())
+        .max()
+        .unwrap();
+    assert_eq!(most, K, "K = {K}");
+}
+
+#[test]
+fn decoupled_relays_hold_and_let_go_at_their_closed_form_times() {
+    relays_hold_and_let_go::<1>();
+    relays_hold_and_let_go::<2>();
+    relays_hold_and_let_go::<3>();
+    relays_hold_and_let_go::<4>();
+    relays_hold_and_let_go::<5>();
+    relays_hold_and_let_go::<8>();
+    relays_hold_and_let_go::<16>();
+    relays_hold_and_let_go::<32>();
+    relays_hold_and_let_go::<64>();
+}
+
+/// `K` unit masses in a row on a belt moving at `vb`, the first tied to a wall by a spring
+/// `kw`, neighbours by springs `k`, each pressed on the belt with Coulomb friction
+/// `−fs sign(vᵢ − vb)`: state `(x₀ … x_{K−1}, v₀ … v_{K−1})`, `N = 2K`, switch `i` the slip
+/// `vᵢ − vb`.
+struct Chain<const K: usize, const N: usize> {
+    k: f64,
+    kw: f64,
+    fs: f64,
+    vb: f64,
+}
+
+impl<const K: usize, const N: usize> Chain<K, N> {
+    const CHAIN: Chain<K, N> = Chain {
+        k: 1.0,
+        kw: 1.0,
+        fs: 1.0,
+        vb: 0.5,
+    };
+
+    /// The spring force on mass `i` at the positions `x`.
+    fn spring(&self, i: usize, x: &[f64]) -> f64 {
+        let left = if i == 0 {
+            -self.kw * x[0]
+        } else {
+            -self.k * (x[i] - x[i - 1])
+        };
+        let right = if i + 1 < K {
+            self.k * (x[i + 1] - x[i])
+        } else {
+            0.0
+        };
+        left + right
+    }
+
+    fn chain_field(&self, x: &State<N>, signs: impl Fn(usize) -> f64) -> State<N> {
+        let pos = &x.as_slice()[..K];
+        State::<N>::from_fn(|r, _| {
+            if r < K {
+                x[K + r]
+            } else {
+                self.spring(r - K, pos) - self.fs * signs(r - K)
+            }
+        })
+    }
+}
+
+impl<const K: usize, const N: usize> Model<N, K> for Chain<K, N> {
+    type Mode = Sides;
+
+    fn field(&self, mode: Sides, _t: f64, x: &State<N>) -> State<N> {
+        self.chain_field(x, |i| mode.sign(i))
+    }
+
+    fn field_with_signs(
+        &self,
+        _mode: Sides,
+        _t: f64,
+        x: &State<N>,
+        signs: &[f64; K],
+    ) -> Option<State<N>> {
+        Some(self.chain_field(x, |i| signs[i]))
+    }
+
+    fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
+        Some(if mode.sign(i) > 0.0 {
+            Side::Positive
+        } else {
+            Side::Negative
+        })
+    }
+
+    fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
+        x[K + i] - self.vb
+    }
+
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<N>, f: &State<N>) -> f64 {
+        f[K + i]
+    }
+
+    fn watch(&self, _mode: Sides, _i: usize) -> Watch {
+        Watch::Either
+    }
+
+    fn transition(
+        &self,
+        mode: Sides,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        _x: &State<N>,
+    ) -> Transition<Sides, N> {
+        let next = mode.with(i, Side::after(d));
+        if next == mode {
+            Transition::None
+        } else {
+            Transition::Switch(next)
+        }
+    }
+}
+
+/// Classical RK4 of `y' = f(y)` over `[0, t]` in `n` steps.
+fn rk4<const D: usize>(
+    f: impl Fn(&[f64; D]) -> [f64; D],
+    y0: [f64; D],
+    t: f64,
+    n: usize,
+) -> [f64; D] {
+    let h = t / n as f64;
+    let mut y = y0;
+    let add = |y: &[f64; D], k: &[f64; D], s: f64| core::array::from_fn(|i| y[i] + s * k[i]);
+    for _ in 0..n {
+        let k1 = f(&y);
+        let k2 = f(&add(&y, &k1, h / 2.0));
+        let k3 = f(&add(&y, &k2, h / 2.0));
+        let k4 = f(&add(&y, &k3, h));
+        y = core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    y
+}
+
+/// The chain starts stuck on the belt (`vᵢ = vb`) with small spring forces: all `K` contacts
+/// hold from `t = 0` (one sliding start each at `t = 0`), the masses ride the belt,
+/// `xᵢ = xᵢ(0) + vb t` (the stuck chain's reduced ODE, whose solution this is), and only the
+/// wall spring's force grows, `F₀ = F₀(0) − kw vb t`, until it reaches `−fs` at
+/// `t* = (F₀(0) + fs)/(kw vb)`, where mass 0 slips backwards. Then mass 0 alone moves by its
+/// reduced ODE `x₀'' = −kw x₀ + k (x₁(0) + vb t − x₀) + fs` (integrated here by RK4) while the
+/// others stay stuck, up to the engine's next event, where mass 1 breaks loose: the reference
+/// puts the force on it at `±fs` there.
+fn chain_sticks_then_slips<const K: usize, const N: usize>() {
+    let c = Chain::<K, N>::CHAIN;
+    let pos0: Vec<f64> = (0..K).map(|i| 0.05 * (1.3 * i as f64).sin()).collect();
+    let x0 = State::<N>::from_fn(|r, _| if r < K { pos0[r] } else { c.vb });
+    let f0 = c.spring(0, &pos0);
+    let t_star = (f0 + c.fs) / (c.kw * c.vb);
+    let t_end = t_star + 4.0;
+    let outputs: Vec<f64> = (1..200).map(|j| j as f64 * t_end / 200.0).collect();
+    let opts = Options::default()
+        .rtol(1e-10)
+        .atol(1e-12)
+        .output_times(outputs);
+    let traj = simulate(&c, Sides::all_positive(K), 0.0, x0, t_end, &opts)
+        .unwrap_or_else(|f| panic!("K = {K}: {}", f.error));
+    let starts = traj.events.iter().take_while(|e| e.t == 0.0).count();
+    assert_eq!(
+        starts,
+        K,
+        "K = {K}: {:?}",
+        &traj.events[..K.min(traj.events.len())]
+    );
+    assert!(traj.events[..K]
+        .iter()
+        .all(|e| e.kind == EventKind::SlidingStart));
+    let slip = &traj.events[K];
+    assert_eq!(
+        (slip.kind, slip.surface),
+        (EventKind::SlidingEnd, 0),
+        "K = {K}"
+    );
+    assert!(
+        (slip.t - t_star).abs() < 1e-8,
+        "K = {K}: {} vs {t_star}",
+        slip.t
+    );
+    assert!(slip.after.codimension() == K - 1, "K = {K}: {}", slip.after);
+    let next = traj.events.get(K + 1).map_or(t_end, |e| e.t);
+    let k = c.k;
+    let (kw, fs, vb, x10) = (c.kw, c.fs, c.vb, pos0.get(1).copied().unwrap_or(0.0));
+    // (x₀, v₀, t) from t*, by the reduced ODE of mass 0 alone.
+    let reduced = |tau: f64| {
+        rk4(
+            |y: &[f64; 3]| {
+                let pull = if K > 1 {
+                    k * (x10 + vb * y[2] - y[0])
+                } else {
+                    0.0
+                };
+                [y[1], -kw * y[0] + pull + fs, 1.0]
+            },
+            [pos0[0] + vb * t_star, vb, t_star],
+            tau,
+            2000,
+        )
+    };
+    if K > 2 {
+        // The next event: mass 1 breaks loose where its force reaches fs.
+        let e = &traj.events[K + 1];
+        assert_eq!((e.kind, e.surface), (EventKind::SlidingEnd, 1), "K = {K}");
+        let y = reduced(e.t - t_star);
+        let x1 = pos0[1] + vb * e.t;
+        let f1 = k * (pos0[2] + vb * e.t - x1) - k * (x1 - y[0]);
+        assert!((f1.abs() - fs).abs() < 1e-7, "K = {K}: {f1}");
+    }
+    for s in &traj.outputs {
+        if s.t < t_star {
+            for (i, p) in pos0.iter().enumerate() {
+                assert!((s.x[i] - (p + c.vb * s.t)).abs() < 1e-9, "K = {K}: {s:?}");
+                assert!((s.x[K + i] - c.vb).abs() < 1e-10, "K = {K}: {s:?}");
+            }
+        } else if s.t < next {
+            let y = reduced(s.t - t_star);
+            assert!(
+                (s.x[0] - y[0]).abs() < 1e-9,
+                "K = {K} at {}: {} vs {}",
+                s.t,
+                s.x[0],
+                y[0]
+            );
+            assert!(
+                (s.x[K] - y[1]).abs() < 1e-9,
+                "K = {K} at {}: {} vs {}",
+                s.t,
+                s.x[K],
+                y[1]
+            );
+            for (i, p) in pos0.iter().enumerate().skip(1) {
+                assert!((s.x[i] - (p + c.vb * s.t)).abs() < 1e-9, "K = {K}: {s:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_chain_stuck_on_a_belt_rides_it_until_the_wall_spring_breaks_it_loose() {
+    chain_sticks_then_slips::<4, 8>();
+    chain_sticks_then_slips::<16, 32>();
+    chain_sticks_then_slips::<64, 128>();
+}
+
+hybrid::model! {
+    /// Four unit masses on a belt moving at `vb`, the first tied to a wall, neighbours by
+    /// springs, each with its own Coulomb contact: the four-contact chain of issue 14.
+    model FourOnABelt {
+        param k: f64 = 1.0;
+        param kw: f64 = 1.0;
+        param fs: f64 = 1.0;
+        param vb: f64 = 0.5;
+        state x0, x1, x2, x3, v0, v1, v2, v3;
+        surface slip0 = v0 - vb;
+        surface slip1 = v1 - vb;
+        surface slip2 = v2 - vb;
+        surface slip3 = v3 - vb;
+        let f0 = -kw * x0 + k * (x1 - x0);
+        let f1 = k * (x0 - x1) + k * (x2 - x1);
+        let f2 = k * (x1 - x2) + k * (x3 - x2);
+        let f3 = k * (x2 - x3);
+        mode Belt {
+            d(x0) = v0; d(x1) = v1; d(x2) = v2; d(x3) = v3;
+            d(v0) = f0 - fs * sign(slip0);
+            d(v1) = f1 - fs * sign(slip1);
+            d(v2) = f2 - fs * sign(slip2);
+            d(v3) = f3 - fs * sign(slip3);
+        }
+    }
+}
+
+/// The regularised chain `vᵢ' = Fᵢ − fs tanh((vᵢ − vb)/ε)` integrated by RK4 at the step
+/// `ε/8` (its relaxation rate is `fs/ε`) from `y0` over `[0, t]`, sampled at `samples`.
+fn regularised(m: &FourOnABelt, eps: f64, y0: [f64; 8], t: f64, samples: &[f64]) -> Vec<[f64; 8]> {
+    let f = |y: &[f64; 8]| {
+        let x = &y[..4];
+        let forces = [
+            -m.kw * x[0] + m.k * (x[1] - x[0]),
+            m.k * (x[0] - x[1]) + m.k * (x[2] - x[1]),
+            m.k * (x[1] - x[2]) + m.k * (x[3] - x[2]),
+            m.k * (x[2] - x[3]),
+        ];
+        core::array::from_fn(|i| {
+            if i < 4 {
+                y[4 + i]
+            } else {
+                forces[i - 4] - m.fs * ((y[i] - m.vb) / eps).tanh()
+            }
+        })
+    };
+    let mut out = Vec::new();
+    let (mut y, mut now) = (y0, 0.0);
+    for &s in samples.iter().chain([t].iter()) {
+        let n = ((s - now) / (eps / 8.0)).ceil().max(1.0) as usize;
+        y = rk4(f, y, s - now, n);
+        now = s;
+        out.push(y);
+    }
+    out
+}
+
+/// From rest the belt drags the four masses up to its speed, where they stick, and the
+/// springs break them loose in turn: stick–slip to `t = 30`. The run completes (it ended
+/// with `IntersectionSliding` at `t ≈ 1` when all four held, before the equivalent control),
+/// and its states approach those of the `tanh(v/ε)`-regularised chain as `ε → 0`: the
+/// distance at `t = 30` and the fraction of sample times at which the two disagree on which
+/// contacts stick (`|vᵢ − vb| ≤ 50 ε` in the regularised one) shrink with `ε`.
+#[test]
+fn four_contacts_stick_and_slip_as_the_regularised_limit() {
+    let m = FourOnABelt::default();
+    let x0 = FourOnABelt::state(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let mode = m.start(FourOnABeltMode::Belt, 0.0, &x0);
+    let t_end = 30.0;
+    let samples: Vec<f64> = (1..600).map(|j| j as f64 * t_end / 600.0).collect();
+    let opts = Options::default()
+        .rtol(1e-10)
+        .atol(1e-12)
+        .output_times(samples.clone());
+    let traj = simulate(&m, mode, 0.0, x0, t_end, &opts).unwrap_or_else(|f| panic!("{}", f.error));
+    assert!(
+        traj.events.iter().any(|e| e.after.codimension() == 4),
+        "{:?}",
+        traj.events
+    );
+    let mut previous = (f64::INFINITY, 2.0);
+    for eps in [1e-2, 1e-3, 1e-4] {
+        let reg = regularised(&m, eps, [0.0; 8], t_end, &samples);
+        let end = reg.last().unwrap();
+        let distance = (0..8)
+            .map(|i| (end[i] - traj.last.x[i]).abs())
+            .fold(0.0, f64::max);
+        let disagree = traj
+            .outputs
+            .iter()
+            .zip(&reg)
+            .filter(|(s, y)| {
+                (0..4).any(|i| s.motion.slides_on(i) != ((y[4 + i] - m.vb).abs() <= 50.0 * eps))
+            })
+            .count() as f64
+            / samples.len() as f64;
+        eprintln!("ε = {eps:e}: |x − x_ε|∞ at t = 30: {distance:.3e}, stuck sets differ at {:.1} % of samples", 100.0 * disagree);
+        // The distance is O(ε) (a stuck contact creeps at `ε atanh(F/fs)`): a tenth of ε, a
+        // fifth of the distance at least. The stuck sets differ mostly just after a contact
+        // breaks loose, where `vᵢ − vb` grows quadratically and stays within `50 ε` for a
+        // time of order `√ε`: a decade of ε shrinks that by `√10`, and by less than a half
+        // at least.
+        assert!(
+            distance < previous.0 / 5.0 && disagree < previous.1 / 2.0,
+            "ε = {eps}: {distance}, {disagree}"
+        );
+        previous = (distance, disagree);
+    }
+    // At ε = 10⁻⁴ (measured: 8.6e-4 and 4.8 %).
+    assert!(previous.0 < 1.5e-3 && previous.1 < 0.06, "{previous:?}");
+}
