@@ -3,6 +3,7 @@
 //! friction against the closed-form stick time and the reduced ODE of the partly stuck chain.
 
 use hybrid::{simulate, Direction, EventKind, Model, Options, Side, State, Transition, Watch};
+use proptest::prelude::*;
 
 /// The sides of `k ≤ 64` switches, bit `i` set on the positive side of switch `i`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -532,4 +533,249 @@ fn four_contacts_stick_and_slip_as_the_regularised_limit() {
     }
     // At ε = 10⁻⁴ (measured: 8.6e-4 and 4.8 %).
     assert!(previous.0 < 1.5e-3 && previous.1 < 0.06, "{previous:?}");
+}
+
+/// `K` planes `hᵢ = nᵢ · x` through the origin of `ℝᴺ` and a field affine in their signs,
+/// `f = b₀ + b₁ t + Σᵢ σᵢ gᵢ`, with `−M`, `Mⱼᵢ = nⱼ · gᵢ`, strictly diagonally dominant (a
+/// P-matrix: which planes hold is unique at every instant).
+#[derive(Debug)]
+struct Planes<const K: usize, const N: usize> {
+    n: [[f64; N]; K],
+    g: [[f64; N]; K],
+    b0: [f64; N],
+    b1: [f64; N],
+}
+
+impl<const K: usize, const N: usize> Planes<K, N> {
+    /// The field with the controls `u` in place of the signs.
+    fn with_controls(&self, t: f64, u: impl Fn(usize) -> f64) -> State<N> {
+        State::<N>::from_fn(|r, _| {
+            self.b0[r] + self.b1[r] * t + (0..K).map(|i| u(i) * self.g[i][r]).sum::<f64>()
+        })
+    }
+
+    /// The velocity of the motion that holds the planes `held` (the others on the sides
+    /// `side`) at `t`: the equivalent control, solved here by Gaussian elimination with
+    /// partial pivoting.
+    fn velocity(&self, t: f64, held: &[usize], side: impl Fn(usize) -> f64) -> State<N> {
+        let k = held.len();
+        let rest = self.with_controls(t, |i| if held.contains(&i) { 0.0 } else { side(i) });
+        let dot = |a: &[f64; N], b: &State<N>| (0..N).map(|r| a[r] * b[r]).sum::<f64>();
+        // Rows j: Σᵢ (nⱼ · gᵢ) uᵢ = −nⱼ · rest.
+        let mut a: Vec<Vec<f64>> = held
+            .iter()
+            .map(|&j| {
+                let mut row: Vec<f64> = held
+                    .iter()
+                    .map(|&i| dot(&self.n[j], &State::<N>::from(self.g[i])))
+                    .collect();
+                row.push(-dot(&self.n[j], &rest));
+                row
+            })
+            .collect();
+        for c in 0..k {
+            let p = (c..k)
+                .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
+                .unwrap();
+            a.swap(c, p);
+            let pivot = a[c].clone();
+            for row in a.iter_mut().skip(c + 1) {
+                let f = row[c] / pivot[c];
+                for (v, p) in row.iter_mut().zip(&pivot).skip(c) {
+                    *v -= f * p;
+                }
+            }
+        }
+        let mut u = vec![0.0; k];
+        for c in (0..k).rev() {
+            let s: f64 = (c + 1..k).map(|cc| a[c][cc] * u[cc]).sum();
+            u[c] = (a[c][k] - s) / a[c][c];
+        }
+        self.with_controls(t, |i| match held.iter().position(|&h| h == i) {
+            Some(p) => u[p],
+            None => side(i),
+        })
+    }
+}
+
+impl<const K: usize, const N: usize> Model<N, K> for Planes<K, N> {
+    type Mode = Sides;
+
+    fn field(&self, mode: Sides, t: f64, _x: &State<N>) -> State<N> {
+        self.with_controls(t, |i| mode.sign(i))
+    }
+
+    fn field_with_signs(
+        &self,
+        _mode: Sides,
+        t: f64,
+        _x: &State<N>,
+        signs: &[f64; K],
+    ) -> Option<State<N>> {
+        Some(self.with_controls(t, |i| signs[i]))
+    }
+
+    fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
+        Some(if mode.sign(i) > 0.0 {
+            Side::Positive
+        } else {
+            Side::Negative
+        })
+    }
+
+    fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
+        (0..N).map(|r| self.n[i][r] * x[r]).sum()
+    }
+
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<N>, f: &State<N>) -> f64 {
+        (0..N).map(|r| self.n[i][r] * f[r]).sum()
+    }
+
+    fn watch(&self, _mode: Sides, _i: usize) -> Watch {
+        Watch::Either
+    }
+
+    fn transition(
+        &self,
+        mode: Sides,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        _x: &State<N>,
+    ) -> Transition<Sides, N> {
+        let next = mode.with(i, Side::after(d));
+        if next == mode {
+            Transition::None
+        } else {
+            Transition::Switch(next)
+        }
+    }
+}
+
+/// Random planes (unit normals) in `ℝᴺ` and gains `gᵢ = Σⱼ wⱼ Mⱼᵢ + zᵢ`, with `wⱼ` the
+/// dual basis of the normals (`nₖ · wⱼ = δₖⱼ`), `zᵢ` in their null space and `M` drawn with
+/// `−Mⱼⱼ` above the sum of its row's other entries by a margin; drifts `b₀`, `b₁` of the
+/// gains' size.
+fn planes<const K: usize, const N: usize>() -> impl Strategy<Value = Planes<K, N>> {
+    (
+        prop::collection::vec(-1.0f64..1.0, K * N),
+        prop::collection::vec(-0.4f64..0.4, K * K),
+        prop::collection::vec(0.05f64..1.0, K),
+        prop::collection::vec(-1.0f64..1.0, K * N),
+        prop::collection::vec(-1.0f64..1.0, 2 * N),
+    )
+        .prop_filter_map("degenerate normals", |(nv, mv, margin, zv, bv)| {
+            use hybrid::nalgebra::{DMatrix, DVector};
+            let mut nm = DMatrix::from_row_slice(K, N, &nv);
+            for mut row in nm.row_iter_mut() {
+                let norm = row.norm();
+                if norm < 0.1 {
+                    return None;
+                }
+                row /= norm;
+            }
+            let gram = &nm * nm.transpose();
+            if gram.determinant().abs() < 1e-3 {
+                return None;
+            }
+            let w = nm.transpose() * gram.try_inverse()?;
+            let mut mm = DMatrix::from_row_slice(K, K, &mv);
+            for j in 0..K {
+                let off: f64 = (0..K).filter(|&i| i != j).map(|i| mm[(j, i)].abs()).sum();
+                mm[(j, j)] = -(off + margin[j]);
+            }
+            let z = DMatrix::from_column_slice(N, K, &zv);
+            let projector = DMatrix::identity(N, N) - &w * &nm;
+            let g = &w * &mm + projector * z;
+            let b = DVector::from_column_slice(&bv);
+            Some(Planes {
+                n: core::array::from_fn(|i| core::array::from_fn(|r| nm[(i, r)])),
+                g: core::array::from_fn(|i| core::array::from_fn(|r| g[(r, i)])),
+                b0: core::array::from_fn(|r| b[r]),
+                b1: core::array::from_fn(|r| 0.3 * b[N + r]),
+            })
+        })
+}
+
+/// One run of a random system of planes from `x0`: it completes (no `EventLimit`, no error),
+/// every accepted step is on the side of each plane its motion claims (or on the planes it
+/// slides on), and between two steps in the same motion the state moved as the equivalent
+/// control computed here says. The velocity is affine in `t` there (`M` constant, the
+/// drift affine), so the trapezoidal rule of the test is exact and the engine's quadratic
+/// motion is integrated to rounding: `10⁻⁹` of the step. On `k ≤ 3` planes the engine's
+/// motion is the multilinear construction, on more the equivalent control's.
+fn planes_run<const K: usize, const N: usize>(
+    p: &Planes<K, N>,
+    x0: &[f64],
+) -> Result<(), TestCaseError> {
+    let x0 = State::<N>::from_fn(|r, _| x0[r]);
+    let side0 = |i: usize| p.surface(i, 0.0, &x0);
+    prop_assume!((0..K).all(|i| side0(i).abs() > 1e-3));
+    let mode = Sides((0..K).filter(|&i| side0(i) > 0.0).map(|i| 1 << i).sum());
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let traj =
+        simulate(p, mode, 0.0, x0, 5.0, &opts).map_err(|f| TestCaseError::fail(f.to_string()))?;
+    let held = |m: &hybrid::Motion<Sides>| (0..K).filter(|&i| m.slides_on(i)).collect::<Vec<_>>();
+    for s in &traj.steps {
+        let base = s.motion.base_mode();
+        for i in 0..K {
+            let h = p.surface(i, s.t, &s.x);
+            if s.motion.slides_on(i) {
+                prop_assert!(h.abs() < 1e-9, "{s:?}");
+            } else {
+                prop_assert!(h * base.sign(i) > -1e-9, "plane {i}: {s:?}");
+            }
+        }
+    }
+    for w in traj.steps.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if b.t <= a.t || a.motion != b.motion {
+            continue;
+        }
+        let set = held(&a.motion);
+        let base = a.motion.base_mode();
+        let va = p.velocity(a.t, &set, |i| base.sign(i));
+        let vb = p.velocity(b.t, &set, |i| base.sign(i));
+        let dx = (va + vb) * (0.5 * (b.t - a.t));
+        let moved = b.x - a.x;
+        prop_assert!(
+            (moved - dx).amax() <= 1e-9 * (1.0 + moved.amax()),
+            "{} from {a:?} to {b:?}: {moved} vs {dx}",
+            a.motion
+        );
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 200,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20_261_220),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn random_sign_affine_planes_2(p in planes::<2, 3>(), x0 in prop::array::uniform3(-1.0f64..1.0)) {
+        planes_run(&p, &x0)?;
+    }
+
+    #[test]
+    fn random_sign_affine_planes_3(p in planes::<3, 4>(), x0 in prop::array::uniform4(-1.0f64..1.0)) {
+        planes_run(&p, &x0)?;
+    }
+
+    #[test]
+    fn random_sign_affine_planes_4(p in planes::<4, 5>(), x0 in prop::array::uniform5(-1.0f64..1.0)) {
+        planes_run(&p, &x0)?;
+    }
+
+    #[test]
+    fn random_sign_affine_planes_5(p in planes::<5, 6>(), x0 in prop::array::uniform6(-1.0f64..1.0)) {
+        planes_run(&p, &x0)?;
+    }
+
+    #[test]
+    fn random_sign_affine_planes_6(p in planes::<6, 7>(), x0 in prop::array::uniform7(-1.0f64..1.0)) {
+        planes_run(&p, &x0)?;
+    }
 }
