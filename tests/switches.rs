@@ -1,119 +1,20 @@
 //! Sliding on the intersection of many switches (equivalent control): decoupled relays
-//! `k = 1 … 64` against their closed forms, and chains of masses on a belt with Coulomb
-//! friction against the closed-form stick time and the reduced ODE of the partly stuck chain.
+//! `k = 1 … 64` against their closed forms; chains of masses on a belt with Coulomb friction
+//! against the closed-form stick time and the reduced ODE of the partly stuck chain; four
+//! contacts in stick–slip against the `tanh(v/ε)`-regularised chain as `ε → 0`; random
+//! sign-affine systems on two to six planes (proptest).
 
 use hybrid::{simulate, Direction, EventKind, Model, Options, Side, State, Transition, Watch};
+use hybrid_models::switches::{Chain, Relays, Sides};
 use proptest::prelude::*;
-
-/// The sides of `k ≤ 64` switches, bit `i` set on the positive side of switch `i`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Sides(u64);
-
-impl Sides {
-    fn sign(self, i: usize) -> f64 {
-        if self.0 >> i & 1 == 1 {
-            1.0
-        } else {
-            -1.0
-        }
-    }
-
-    fn with(self, i: usize, side: Side) -> Sides {
-        match side {
-            Side::Positive => Sides(self.0 | 1 << i),
-            Side::Negative => Sides(self.0 & !(1 << i)),
-        }
-    }
-
-    fn all_positive(k: usize) -> Sides {
-        Sides(if k == 64 { u64::MAX } else { (1 << k) - 1 })
-    }
-}
-
-/// `K` decoupled relays with ramping drifts, `xᵢ' = cᵢ + b t − sign(xᵢ)`, hand-written with
-/// the switch contract.
-struct Relays<const K: usize> {
-    c: [f64; K],
-    b: f64,
-}
-
-impl<const K: usize> Relays<K> {
-    fn new() -> Self {
-        // Drifts spread over (−0.9, 0.5), in an order unlike the index.
-        let c = core::array::from_fn(|i| -0.9 + 1.4 * ((i * 37 % K) as f64 + 0.5) / K as f64);
-        Relays { c, b: 0.1 }
-    }
-
-    fn x0(&self) -> State<K> {
-        State::<K>::from_fn(|i, _| 0.2 + 0.3 * ((i * 11 % K) as f64 + 0.5) / K as f64)
-    }
-
-    fn drifts(&self, signs: impl Fn(usize) -> f64, t: f64) -> State<K> {
-        State::<K>::from_fn(|i, _| self.c[i] + self.b * t - signs(i))
-    }
-}
-
-impl<const K: usize> Model<K, K> for Relays<K> {
-    type Mode = Sides;
-
-    fn field(&self, mode: Sides, t: f64, _x: &State<K>) -> State<K> {
-        self.drifts(|i| mode.sign(i), t)
-    }
-
-    fn field_with_signs(
-        &self,
-        _mode: Sides,
-        t: f64,
-        _x: &State<K>,
-        signs: &[f64; K],
-    ) -> Option<State<K>> {
-        Some(self.drifts(|i| signs[i], t))
-    }
-
-    fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
-        Some(if mode.sign(i) > 0.0 {
-            Side::Positive
-        } else {
-            Side::Negative
-        })
-    }
-
-    fn surface(&self, i: usize, _t: f64, x: &State<K>) -> f64 {
-        x[i]
-    }
-
-    fn surface_rate(&self, i: usize, _t: f64, _x: &State<K>, f: &State<K>) -> f64 {
-        f[i]
-    }
-
-    fn watch(&self, _mode: Sides, _i: usize) -> Watch {
-        Watch::Either
-    }
-
-    fn transition(
-        &self,
-        mode: Sides,
-        i: usize,
-        d: Direction,
-        _t: f64,
-        _x: &State<K>,
-    ) -> Transition<Sides, K> {
-        let next = mode.with(i, Side::after(d));
-        if next == mode {
-            Transition::None
-        } else {
-            Transition::Switch(next)
-        }
-    }
-}
 
 /// Relay `i` falls from `x₀ > 0` with `x' = cᵢ − 1 + b t` to `x = 0` at the smaller root of
 /// `b t²/2 + (cᵢ − 1) t + x₀`, holds it with the control `uᵢ = cᵢ + b t` until that reaches 1
 /// at `(1 − cᵢ)/b`, and leaves it tangentially, `x = b (t − (1 − cᵢ)/b)²/2` after. Every relay
 /// holds before any lets go, so at the middle all `K` are held at once.
 fn relays_hold_and_let_go<const K: usize>() {
-    let r = Relays::<K>::new();
-    let x0 = r.x0();
+    let r = Relays::<K>::spread(0.1);
+    let x0 = State::<K>::from_fn(|i, _| 0.2 + 0.3 * ((i * 11 % K) as f64 + 0.5) / K as f64);
     let opts = Options::default().rtol(1e-10).atol(1e-12);
     let t_end = 25.0;
     let traj = simulate(&r, Sides::all_positive(K), 0.0, x0, t_end, &opts)
@@ -195,106 +96,6 @@ fn decoupled_relays_hold_and_let_go_at_their_closed_form_times() {
     relays_hold_and_let_go::<64>();
 }
 
-/// `K` unit masses in a row on a belt moving at `vb`, the first tied to a wall by a spring
-/// `kw`, neighbours by springs `k`, each pressed on the belt with Coulomb friction
-/// `−fs sign(vᵢ − vb)`: state `(x₀ … x_{K−1}, v₀ … v_{K−1})`, `N = 2K`, switch `i` the slip
-/// `vᵢ − vb`.
-struct Chain<const K: usize, const N: usize> {
-    k: f64,
-    kw: f64,
-    fs: f64,
-    vb: f64,
-}
-
-impl<const K: usize, const N: usize> Chain<K, N> {
-    const CHAIN: Chain<K, N> = Chain {
-        k: 1.0,
-        kw: 1.0,
-        fs: 1.0,
-        vb: 0.5,
-    };
-
-    /// The spring force on mass `i` at the positions `x`.
-    fn spring(&self, i: usize, x: &[f64]) -> f64 {
-        let left = if i == 0 {
-            -self.kw * x[0]
-        } else {
-            -self.k * (x[i] - x[i - 1])
-        };
-        let right = if i + 1 < K {
-            self.k * (x[i + 1] - x[i])
-        } else {
-            0.0
-        };
-        left + right
-    }
-
-    fn chain_field(&self, x: &State<N>, signs: impl Fn(usize) -> f64) -> State<N> {
-        let pos = &x.as_slice()[..K];
-        State::<N>::from_fn(|r, _| {
-            if r < K {
-                x[K + r]
-            } else {
-                self.spring(r - K, pos) - self.fs * signs(r - K)
-            }
-        })
-    }
-}
-
-impl<const K: usize, const N: usize> Model<N, K> for Chain<K, N> {
-    type Mode = Sides;
-
-    fn field(&self, mode: Sides, _t: f64, x: &State<N>) -> State<N> {
-        self.chain_field(x, |i| mode.sign(i))
-    }
-
-    fn field_with_signs(
-        &self,
-        _mode: Sides,
-        _t: f64,
-        x: &State<N>,
-        signs: &[f64; K],
-    ) -> Option<State<N>> {
-        Some(self.chain_field(x, |i| signs[i]))
-    }
-
-    fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
-        Some(if mode.sign(i) > 0.0 {
-            Side::Positive
-        } else {
-            Side::Negative
-        })
-    }
-
-    fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
-        x[K + i] - self.vb
-    }
-
-    fn surface_rate(&self, i: usize, _t: f64, _x: &State<N>, f: &State<N>) -> f64 {
-        f[K + i]
-    }
-
-    fn watch(&self, _mode: Sides, _i: usize) -> Watch {
-        Watch::Either
-    }
-
-    fn transition(
-        &self,
-        mode: Sides,
-        i: usize,
-        d: Direction,
-        _t: f64,
-        _x: &State<N>,
-    ) -> Transition<Sides, N> {
-        let next = mode.with(i, Side::after(d));
-        if next == mode {
-            Transition::None
-        } else {
-            Transition::Switch(next)
-        }
-    }
-}
-
 /// Classical RK4 of `y' = f(y)` over `[0, t]` in `n` steps.
 fn rk4<const D: usize>(
     f: impl Fn(&[f64; D]) -> [f64; D],
@@ -324,7 +125,12 @@ fn rk4<const D: usize>(
 /// others stay stuck, up to the engine's next event, where mass 1 breaks loose: the reference
 /// puts the force on it at `±fs` there.
 fn chain_sticks_then_slips<const K: usize, const N: usize>() {
-    let c = Chain::<K, N>::CHAIN;
+    let c = Chain::<K, N> {
+        k: 1.0,
+        kw: 1.0,
+        fs: 1.0,
+        vb: 0.5,
+    };
     let pos0: Vec<f64> = (0..K).map(|i| 0.05 * (1.3 * i as f64).sin()).collect();
     let x0 = State::<N>::from_fn(|r, _| if r < K { pos0[r] } else { c.vb });
     let f0 = c.spring(0, &pos0);
@@ -616,11 +422,7 @@ impl<const K: usize, const N: usize> Model<N, K> for Planes<K, N> {
     }
 
     fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
-        Some(if mode.sign(i) > 0.0 {
-            Side::Positive
-        } else {
-            Side::Negative
-        })
+        Some(mode.side(i))
     }
 
     fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
@@ -643,12 +445,7 @@ impl<const K: usize, const N: usize> Model<N, K> for Planes<K, N> {
         _t: f64,
         _x: &State<N>,
     ) -> Transition<Sides, N> {
-        let next = mode.with(i, Side::after(d));
-        if next == mode {
-            Transition::None
-        } else {
-            Transition::Switch(next)
-        }
+        mode.cross(i, d)
     }
 }
 
@@ -777,5 +574,103 @@ proptest! {
     #[test]
     fn random_sign_affine_planes_6(p in planes::<6, 7>(), x0 in prop::array::uniform7(-1.0f64..1.0)) {
         planes_run(&p, &x0)?;
+    }
+}
+
+hybrid::model! {
+    /// Four relays, the first coupled to the product of two others' signs (not affine in the
+    /// signs), and a fifth switch `x₄' = a + g₄ sign(s4)`: crossed for `a = −2, g₄ = 1`,
+    /// repelling for `a = ½, g₄ = 1` (both fields push away), attracting for `g₄ = −1`.
+    model OddRelays {
+        param p: f64 = 0.0;
+        param a: f64 = -2.0;
+        param g4: f64 = 1.0;
+        state x0, x1, x2, x3, x4;
+        surface s0 = x0;
+        surface s1 = x1;
+        surface s2 = x2;
+        surface s3 = x3;
+        surface s4 = x4;
+        mode Relays {
+            d(x0) = -sign(s0) + 0.1 + p * sign(s1) * sign(s2);
+            d(x1) = -sign(s1) - 0.2;
+            d(x2) = -sign(s2) + 0.3;
+            d(x3) = -sign(s3) - 0.4;
+            d(x4) = a + g4 * sign(s4);
+        }
+    }
+}
+
+/// Where the relay of `s2` comes to hold last (at `t = 1/0.7`), a field with the product of
+/// two held switches' signs is no field the equivalent control represents: the run ends there
+/// with `IntersectionSliding` saying so (the same relays without the product hold all four). And five switches at once
+/// at the start, one of which repels (both its fields push away: three forward solutions),
+/// end at `t = 0` with the error naming the non-uniqueness, where with that switch
+/// attracting all five hold.
+#[test]
+fn switches_the_equivalent_control_cannot_represent_are_typed_errors() {
+    let opts = Options::default();
+    let far = OddRelays::state(1.0, 1.0, 1.0, 1.0, 1.0);
+    let run = |m: &OddRelays, x0| {
+        simulate(
+            m,
+            m.start(OddRelaysMode::Relays, 0.0, &x0),
+            0.0,
+            x0,
+            5.0,
+            &opts,
+        )
+    };
+    let affine = OddRelays {
+        p: 0.0,
+        a: -2.0,
+        g4: 1.0,
+    };
+    if let Err(f) = run(&affine, far) {
+        panic!("{}", f.error);
+    }
+    let product = OddRelays {
+        p: 0.05,
+        a: -2.0,
+        g4: 1.0,
+    };
+    let failure = run(&product, far).unwrap_err();
+    match &failure.error {
+        hybrid::Error::IntersectionSliding { reason, at, .. } => {
+            assert!(reason.contains("not affine"), "{reason}");
+            assert!((at.t - 1.0 / 0.7).abs() < 1e-8, "{at}");
+        }
+        e => panic!("{e}"),
+    }
+    let origin = OddRelays::state(0.0, 0.0, 0.0, 0.0, 0.0);
+    let traj = run(
+        &OddRelays {
+            p: 0.0,
+            a: -0.5,
+            g4: -1.0,
+        },
+        origin,
+    )
+    .unwrap();
+    assert_eq!(traj.last.motion.codimension(), 5, "{}", traj.last.motion);
+    let failure = run(
+        &OddRelays {
+            p: 0.0,
+            a: 0.5,
+            g4: 1.0,
+        },
+        origin,
+    )
+    .unwrap_err();
+    match &failure.error {
+        hybrid::Error::IntersectionSliding {
+            reason,
+            at,
+            surfaces,
+        } => {
+            assert!(reason.contains("not unique"), "{reason}");
+            assert_eq!((at.t, surfaces.len()), (0.0, 5));
+        }
+        e => panic!("{e}"),
     }
 }

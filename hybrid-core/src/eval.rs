@@ -9,6 +9,7 @@ use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::model::{Direction, FilippovPoint, Model, State, Transition};
 use crate::motion::Contact;
 use crate::motion::Motion;
+use crate::sliding::held::HeldFactor;
 use crate::trajectory::Stats;
 
 /// The model and the counts of its evaluations. Each method evaluates one thing the model
@@ -19,6 +20,9 @@ pub(crate) struct Probe<'a, Md, const N: usize, const S: usize> {
     pub model: &'a Md,
     /// Evaluations so far (and the step counts the driver adds).
     pub stats: Stats,
+    /// The factorisation of the held switches' gains last computed, reused by the stages of
+    /// sliding on them as a preconditioner ([`crate::sliding::held`]).
+    pub held: Option<HeldFactor>,
 }
 
 /// `At` for an error report, the motion's surfaces named by the model.
@@ -81,6 +85,7 @@ where
         Probe {
             model,
             stats: Stats::default(),
+            held: None,
         }
     }
 

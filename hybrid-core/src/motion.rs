@@ -117,7 +117,7 @@ impl<M: Copy> Intersection<M> {
 pub const MAX_HELD: usize = 64 * HELD_WORDS;
 
 /// Words of the bitset of held switches.
-const HELD_WORDS: usize = 3;
+pub(crate) const HELD_WORDS: usize = 3;
 
 /// Filippov sliding on the intersection of any number of switches ([`Model::switch_side`]):
 /// the field `f₀ + Σᵢ uᵢ gᵢ` of a model affine in the switches' signs, with the *equivalent

@@ -14,4 +14,5 @@ pub mod rider;
 pub mod roots;
 pub mod smc;
 pub mod stick_slip;
+pub mod switches;
 pub mod two_contacts;

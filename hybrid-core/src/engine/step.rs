@@ -15,7 +15,7 @@ use crate::sliding::constrained::contact_velocity;
 use crate::sliding::constrained::ConstrainedStage;
 use crate::sliding::filippov::FilippovStage;
 use crate::sliding::filippov::{filippov_eval, FilippovEnd};
-use crate::sliding::held::{gains, HeldStage};
+use crate::sliding::held::{onto_held, HeldStage};
 use crate::sliding::intersection::onto_surfaces;
 use crate::sliding::intersection::{fold_step, IntersectionStage, FOLD_EXIT};
 use crate::sliding::StageEnd;
@@ -414,8 +414,7 @@ where
                 Ok(moved)
             }
             Motion::Held(held) => {
-                // Newton along the gains: `x − Σᵢ cᵢ gᵢ` with `M c = h` moves every held `hⱼ`
-                // by `−(M c)ⱼ = −hⱼ`.
+                // Newton along the gains ([`onto_held`]).
                 let surfaces: Vec<usize> = held.surfaces().collect();
                 let mut moved = false;
                 for _ in 0..2 {
@@ -426,14 +425,9 @@ where
                     if h.iter().all(|&v| v == 0.0) {
                         break;
                     }
-                    let g = gains(&mut self.probe, held.mode(), &surfaces, self.t, &self.x)?;
-                    let Some(c) = g.m.lu().solve(&h) else {
+                    let Some(dx) = onto_held(&mut self.probe, held, self.t, &self.x, &h)? else {
                         break;
                     };
-                    let mut dx = State::<N>::zeros();
-                    for (gi, ci) in g.g.iter().zip(c.iter()) {
-                        dx -= gi * *ci;
-                    }
                     let (atol, rtol) = (self.opt.atol, self.opt.rtol);
                     if !dx.iter().all(|v| v.is_finite())
                         || scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3

@@ -18,10 +18,13 @@
 //! ```
 //!
 //! `f₀` is the field with the held signs zero ([`Model::field_with_signs`]) and `gᵢ` the
-//! difference of the field with `σᵢ = 1` from it: `k + 1` field evaluations and `k (k + 1)`
-//! rates per stage, and an LU factorisation of `M`. The motion holds while every `uᵢ` stays
-//! in `(−1, 1)`; its exit function is `minᵢ (1 − |uᵢ|)`, and where it reaches zero switch `i`
-//! is left to the side of `sign(uᵢ)`.
+//! difference of the field with `σᵢ = 1` from it (`M` from `k + 1` fields and `k (k + 1)`
+//! rates), and `v` is the field with the held signs at `u`, one evaluation. `M` is kept
+//! factorised from stage to stage ([`HeldFactor`], diagonal or LU) and checked at each by the
+//! residual of the tangency it gives ([`held_point`]): on a constant `M` a stage costs two
+//! fields, `2k` rates and two solves. The motion holds while every `uᵢ` stays in `(−1, 1)`;
+//! its exit function is `minᵢ (1 − |uᵢ|)`, and where it reaches zero switch `i` is left to
+//! the side of `sign(uᵢ)`.
 //!
 //! Which switches hold at an instant where several are reached (or left) is the box
 //! complementarity problem: find `u ∈ [−1, 1]ᵏ` with `w = q + M u` such that `w_i = 0` where
@@ -37,9 +40,9 @@
 use crate::error::{Error, Fault};
 use crate::eval::{all_finite, at, Probe};
 use crate::model::{Model, State};
-use crate::motion::{Exits, Held, Motion, MAX_SURFACES};
+use crate::motion::{Exits, Held, Motion, HELD_WORDS, MAX_SURFACES};
 use crate::stepper::Rhs;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dyn, LU};
 
 /// The most switches whose solutions [`decide`] enumerates (`3ᵏ` classifications).
 pub(crate) const ENUMERATED: usize = 6;
@@ -59,15 +62,6 @@ pub(crate) struct Gains<const N: usize> {
 }
 
 impl<const N: usize> Gains<N> {
-    /// The velocity `f₀ + Σᵢ uᵢ gᵢ` of the controls `u`.
-    pub(crate) fn velocity(&self, u: &DVector<f64>) -> State<N> {
-        let mut v = self.f0;
-        for (g, u) in self.g.iter().zip(u.iter()) {
-            v += g * *u;
-        }
-        v
-    }
-
     /// The equivalent control: `u` with `q + M u = 0`, or `None` where `M` is singular.
     pub(crate) fn control(&self) -> Option<DVector<f64>> {
         let u = self.m.clone().lu().solve(&(-&self.q))?;
@@ -161,10 +155,15 @@ where
     })
 }
 
+/// The most switches whose pairs [`affine`] checks one by one.
+const PAIRWISE: usize = 8;
+
 /// Whether `mode`'s field is affine in the signs of `surfaces` at `(t, x)`, from its split
-/// `gains` there: `f(σᵢ = −1) = f₀ − gᵢ` for every switch and
-/// `f(σᵢ = σⱼ = 1) = f₀ + gᵢ + gⱼ` for every pair, to `10⁻⁹` of the fields' size (`k (k + 1)/2`
-/// further fields; at the entry of a motion only).
+/// `gains` there, to `10⁻⁹` of the fields' size: `f(σᵢ = −1) = f₀ − gᵢ` for every switch;
+/// `f(σᵢ = σⱼ = 1) = f₀ + gᵢ + gⱼ` for every pair of up to [`PAIRWISE`] switches; and
+/// `f(σ) = f₀ + Σᵢ σᵢ gᵢ` at four sign patterns of all of them (all positive, alternating,
+/// in pairs, Thue–Morse), where a product of signs generically shows. At the entry of a
+/// motion only: `k + 4` fields (`k (k + 1)/2 + 4` up to [`PAIRWISE`]).
 pub(crate) fn affine<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     mode: Md::Mode,
@@ -186,21 +185,203 @@ where
             return Ok(false);
         }
         s[i] = 1.0;
-        for (d, &j) in surfaces.iter().enumerate().skip(c + 1) {
-            s[j] = 1.0;
-            let both = field_with(probe, mode, t, x, &s)?;
-            s[j] = 0.0;
-            if !close(&both, &(gains.f0 + gains.g[c] + gains.g[d])) {
-                return Ok(false);
+        if surfaces.len() <= PAIRWISE {
+            for (d, &j) in surfaces.iter().enumerate().skip(c + 1) {
+                s[j] = 1.0;
+                let both = field_with(probe, mode, t, x, &s)?;
+                s[j] = 0.0;
+                if !close(&both, &(gains.f0 + gains.g[c] + gains.g[d])) {
+                    return Ok(false);
+                }
             }
         }
         s[i] = 0.0;
     }
+    let patterns: [fn(usize) -> bool; 4] = [
+        |_| true,
+        |c| c % 2 == 0,
+        |c| c / 2 % 2 == 0,
+        |c| c.count_ones() % 2 == 0,
+    ];
+    for pattern in patterns {
+        let mut expected = gains.f0;
+        for (c, &i) in surfaces.iter().enumerate() {
+            let sign = if pattern(c) { 1.0 } else { -1.0 };
+            s[i] = sign;
+            expected += gains.g[c] * sign;
+        }
+        if !close(&field_with(probe, mode, t, x, &s)?, &expected) {
+            return Ok(false);
+        }
+    }
     Ok(true)
 }
 
+/// `M` of the held switches `held` factorised: by its diagonal where it is diagonal
+/// (decoupled relays, contacts that act on their own slip only), else by LU.
+pub(crate) struct HeldFactor {
+    /// The held set it was computed for.
+    held: [u64; HELD_WORDS],
+    /// `M`, diagonal or LU-factorised.
+    m: Factored,
+    /// `‖M‖∞` (max entry).
+    size: f64,
+}
+
+enum Factored {
+    Diagonal(DVector<f64>),
+    Lu(LU<f64, Dyn, Dyn>),
+}
+
+impl HeldFactor {
+    /// The factorisation of `m` for `held`, or `None` where `m` is singular.
+    pub(crate) fn new<M>(held: &Held<M>, m: &DMatrix<f64>) -> Option<HeldFactor> {
+        let k = m.nrows();
+        let diagonal = (0..k).all(|r| (0..k).all(|c| r == c || m[(r, c)] == 0.0));
+        let factored = if diagonal {
+            let d = m.diagonal();
+            if d.iter().any(|&v| v == 0.0 || !v.is_finite()) {
+                return None;
+            }
+            Factored::Diagonal(d)
+        } else {
+            let lu = m.clone().lu();
+            if !lu.is_invertible() {
+                return None;
+            }
+            Factored::Lu(lu)
+        };
+        Some(HeldFactor {
+            held: held.held,
+            m: factored,
+            size: m.amax(),
+        })
+    }
+
+    /// `M⁻¹ b`.
+    pub(crate) fn solve(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
+        let x = match &self.m {
+            Factored::Diagonal(d) => b.component_div(d),
+            Factored::Lu(lu) => lu.solve(b)?,
+        };
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+}
+
+/// The signs of `mode` with the held switches `surfaces` at the controls `u`.
+fn with_controls<const S: usize>(
+    base: &[f64; S],
+    surfaces: &[usize],
+    u: &DVector<f64>,
+) -> [f64; S] {
+    let mut s = *base;
+    for (&i, &v) in surfaces.iter().zip(u.iter()) {
+        s[i] = v;
+    }
+    s
+}
+
+/// The rates `dhⱼ/dt` of the held switches along `f`.
+fn rates<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    mode: Md::Mode,
+    surfaces: &[usize],
+    t: f64,
+    x: &State<N>,
+    f: &State<N>,
+) -> Result<DVector<f64>, Fault>
+where
+    Md: Model<N, S>,
+{
+    let mut r = DVector::zeros(surfaces.len());
+    for (rj, &j) in r.iter_mut().zip(surfaces) {
+        *rj = probe.rate(mode, j, t, x, f)?;
+    }
+    Ok(r)
+}
+
+/// The factorisation of the held switches' `M` for `held`: the one kept in `probe` when it
+/// was computed for the same switches (a preconditioner: [`held_point`] checks what it
+/// gives), else `M` at `(t, x)` factorised and kept.
+fn factor<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    surfaces: &[usize],
+    t: f64,
+    x: &State<N>,
+    fresh: bool,
+) -> Result<bool, Fault>
+where
+    Md: Model<N, S>,
+{
+    if !fresh && probe.held.as_ref().is_some_and(|f| f.held == held.held) {
+        return Ok(true);
+    }
+    let g = gains(probe, held.mode, surfaces, t, x)?;
+    probe.held = HeldFactor::new(&held, &g.m);
+    Ok(probe.held.is_some())
+}
+
+/// The equivalent control `u` of the held switches at `(t, x)` and the velocity
+/// `v = f(σ_A = u)`: on a field affine in the held signs, `f₀ + Σᵢ uᵢ gᵢ` in one evaluation.
+///
+/// `u` comes from `q + M u = 0` with `M` from a kept factorisation, refined by the residual
+/// `r = dh_A/dt|v` (one field and `k` rates each): `u ← u − M⁻¹ r`, until every `|rⱼ|` is
+/// at most `256 ε (‖q‖∞ + ‖M‖∞)` (`M` exact: at once; `M` varying along the motion: within a
+/// few). Where three refinements do not reach it, `M` is computed afresh at `(t, x)` (`k + 1`
+/// fields) and the refinement repeated, its last iterate taken (the rounding of the rates may
+/// exceed the bound). Per stage on a constant `M`: two fields, `2k` rates
+/// and two solves with `M`'s factors (diagonal: `O(k)`).
+pub(crate) fn held_point<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, DVector<f64>, State<N>), Fault>
+where
+    Md: Model<N, S>,
+{
+    let surfaces: Vec<usize> = held.surfaces().collect();
+    let base = signs(probe.model, held.mode, &surfaces);
+    let f0 = field_with(probe, held.mode, t, x, &base)?;
+    let q = rates(probe, held.mode, &surfaces, t, x, &f0)?;
+    for fresh in [false, true] {
+        if !factor(probe, held, &surfaces, t, x, fresh)? {
+            break;
+        }
+        let Some(f) = probe.held.as_ref() else {
+            break;
+        };
+        let tol = 256.0 * f64::EPSILON * (q.amax() + f.size);
+        let Some(mut u) = f.solve(&-&q) else {
+            continue;
+        };
+        for iteration in 0..4 {
+            let v = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &u))?;
+            let r = rates(probe, held.mode, &surfaces, t, x, &v)?;
+            // With `M` exact at the point, the last refinement is as good as rounding lets it.
+            if r.amax() <= tol || (fresh && iteration == 3) {
+                return Ok((v, u, f0));
+            }
+            let Some(du) = probe.held.as_ref().and_then(|f| f.solve(&r)) else {
+                break;
+            };
+            u -= du;
+        }
+    }
+    Err(Fault::from(Error::IntersectionSliding {
+        surfaces: surfaces
+            .iter()
+            .map(|&s| crate::error::SurfaceRef::of(probe.model, s))
+            .collect(),
+        reason: "the switches' gains on the intersection are singular: no control keeps the \
+                 state on all of them",
+        at: at(probe.model, t, &Motion::Held(held), x),
+    }))
+}
+
 /// The velocity of sliding on the held switches at `(t, x)` and its exit values: the first is
-/// `minᵢ (1 − |uᵢ|)`, the others unused (`+∞`).
+/// `minᵢ (1 − |uᵢ|)`, the others unused (`+∞`) ([`held_point`]).
 pub(crate) fn held_eval<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
@@ -210,22 +391,40 @@ pub(crate) fn held_eval<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let surfaces: Vec<usize> = held.surfaces().collect();
-    let gains = gains(probe, held.mode, &surfaces, t, x)?;
-    let Some(u) = gains.control() else {
-        return Err(Fault::from(Error::IntersectionSliding {
-            surfaces: Vec::new(),
-            reason: "the switches' gains on the intersection are singular: no control keeps \
-                     the state on all of them",
-            at: at(probe.model, t, &Motion::Held(held), x),
-        }));
-    };
+    let (v, u, _) = held_point(probe, held, t, x)?;
     let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
     exits[0] = u
         .iter()
         .map(|u| 1.0 - u.abs())
         .fold(f64::INFINITY, f64::min);
-    Ok((gains.velocity(&u), exits))
+    Ok((v, exits))
+}
+
+/// The Newton step that puts the state back on the held switches at `(t, x)`, where they
+/// are `h`: `−Σᵢ cᵢ gᵢ` with `M c = h` (it moves `hⱼ` by `−(M c)ⱼ = −hⱼ`), as
+/// `f(σ_A = c) − f₀` in one field evaluation, with the kept factorisation of `M` (or a fresh
+/// one). `None` where `M` is singular.
+pub(crate) fn onto_held<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+    h: &DVector<f64>,
+) -> Result<Option<State<N>>, Fault>
+where
+    Md: Model<N, S>,
+{
+    let surfaces: Vec<usize> = held.surfaces().collect();
+    if !factor(probe, held, &surfaces, t, x, false)? {
+        return Ok(None);
+    }
+    let Some(c) = probe.held.as_ref().and_then(|f| f.solve(h)) else {
+        return Ok(None);
+    };
+    let base = signs(probe.model, held.mode, &surfaces);
+    let f0 = field_with(probe, held.mode, t, x, &base)?;
+    let fc = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &c))?;
+    Ok(Some(f0 - fc))
 }
 
 /// The stages of a step sliding on held switches, each leaving its exit values.
@@ -336,11 +535,11 @@ pub(crate) fn active_set(m: &DMatrix<f64>, q: &DVector<f64>, start: &[Hold]) -> 
     None
 }
 
-/// How many classifications of the `k ≤ ENUMERATED` switches solve `(M, q)` (up to two).
-fn solutions(m: &DMatrix<f64>, q: &DVector<f64>) -> usize {
+/// The classifications of the `k ≤ ENUMERATED` switches that solve `(M, q)` (up to two).
+fn solutions(m: &DMatrix<f64>, q: &DVector<f64>) -> Vec<Vec<Hold>> {
     let k = q.len();
     let tol = tolerances(m, q);
-    let mut found = 0;
+    let mut found = Vec::new();
     for code in 0..3usize.pow(k as u32) {
         let set: Vec<Hold> = (0..k)
             .map(|i| match code / 3usize.pow(i as u32) % 3 {
@@ -351,8 +550,8 @@ fn solutions(m: &DMatrix<f64>, q: &DVector<f64>) -> usize {
             .collect();
         if let Some((u, w)) = solve_set(m, q, &set) {
             if violation(&set, &u, &w, tol).is_none() {
-                found += 1;
-                if found > 1 {
+                found.push(set);
+                if found.len() > 1 {
                     break;
                 }
             }
@@ -381,21 +580,24 @@ pub(crate) fn decide(
     q: &DVector<f64>,
     start: &[Hold],
 ) -> Result<Vec<Hold>, &'static str> {
-    let set = active_set(m, q, start);
     if q.len() <= ENUMERATED && !dominant(m) {
-        match solutions(m, q) {
-            0 => return Err("no combination of the switches' sides and sliding is consistent with their fields"),
-            1 => {}
-            _ => {
-                return Err("Filippov's solution is not unique here: more than one combination of the \
-                            switches' sides and sliding is consistent with their fields (the matrix of \
-                            their gains is not a P-matrix up to sign)")
-            }
-        }
+        let mut found = solutions(m, q);
+        return match found.len() {
+            0 => Err(
+                "no combination of the switches' sides and sliding is consistent with \
+                      their fields",
+            ),
+            1 => Ok(found.remove(0)),
+            _ => Err(
+                "Filippov's solution is not unique here: more than one combination of \
+                      the switches' sides and sliding is consistent with their fields (the \
+                      matrix of their gains is not a P-matrix up to sign)",
+            ),
+        };
     }
-    set.ok_or(
+    active_set(m, q, start).ok_or(
         "the active-set search over the switches did not settle (the matrix of their gains is \
-               not a P-matrix up to sign)",
+         not a P-matrix up to sign)",
     )
 }
 
