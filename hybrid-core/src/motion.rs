@@ -158,7 +158,16 @@ impl<M> Held<M> {
 
     /// The held switches, in increasing index.
     pub fn surfaces(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..MAX_HELD).filter(|&i| self.holds(i))
+        self.held.iter().enumerate().flat_map(|(w, &bits)| {
+            let mut rest = bits;
+            core::iter::from_fn(move || {
+                (rest != 0).then(|| {
+                    let i = rest.trailing_zeros() as usize;
+                    rest &= rest - 1;
+                    64 * w + i
+                })
+            })
+        })
     }
 
     /// How many switches are held.
