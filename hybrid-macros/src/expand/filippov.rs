@@ -260,6 +260,10 @@ fn cross_numerator(
 /// `Model::filippov_point`: one arm per surface and ordered pair of neighbouring region modes,
 /// with both fields and both rates in straight-line code so that what the fields share is
 /// computed once; other arguments take the generic path. `None` without region surfaces.
+/// The most pairs of neighbouring modes times states whose fused Filippov functions are
+/// forced inline into the stepper's stages; beyond, they are kept out of line.
+const INLINE_BUDGET: usize = 1024;
+
 pub(super) fn filippov_fn(
     checked: &Checked,
     n: usize,
@@ -304,11 +308,20 @@ pub(super) fn filippov_fn(
         return None;
     }
     let bind = bindings(def);
+    // Forced inlining puts every pair's fields into each stage of the stepper: for a small
+    // model that is the speed of a hand-written one; for a large one (many pairs of many
+    // states) it multiplies the code LLVM optimises, and one call per stage costs nothing
+    // beside the fields (BENCHMARKS.md, compile time).
+    let inline = if arms.len() * n <= INLINE_BUDGET {
+        quote! { #[inline(always)] }
+    } else {
+        quote! { #[inline(never)] }
+    };
     let velocity = (!velocity_arms.is_empty()).then(|| {
         quote! {
             /// Filippov's sliding velocity from the symbolic difference of the fields, per pair
             /// of neighbouring modes whose fields the macro can subtract.
-            #[inline(always)]
+            #inline
             #[allow(unused_variables, unused_parens, clippy::all)]
             fn filippov_velocity(
                 &self,
@@ -332,7 +345,7 @@ pub(super) fn filippov_fn(
     Some(quote! {
         #velocity
         /// Both fields and rates of Filippov sliding, fused per pair of neighbouring modes.
-        #[inline(always)]
+        #inline
         #[allow(unused_variables, unused_parens, clippy::all)]
         fn filippov_point(
             &self,
