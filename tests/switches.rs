@@ -364,6 +364,11 @@ impl<const K: usize, const N: usize> Planes<K, N> {
     /// `side`) at `t`: the equivalent control, solved here by Gaussian elimination with
     /// partial pivoting.
     fn velocity(&self, t: f64, held: &[usize], side: impl Fn(usize) -> f64) -> State<N> {
+        self.control(t, held, side).1
+    }
+
+    /// The equivalent control of the held planes and the velocity it gives ([`Self::velocity`]).
+    fn control(&self, t: f64, held: &[usize], side: impl Fn(usize) -> f64) -> (Vec<f64>, State<N>) {
         let k = held.len();
         let rest = self.with_controls(t, |i| if held.contains(&i) { 0.0 } else { side(i) });
         let dot = |a: &[f64; N], b: &State<N>| (0..N).map(|r| a[r] * b[r]).sum::<f64>();
@@ -397,10 +402,11 @@ impl<const K: usize, const N: usize> Planes<K, N> {
             let s: f64 = (c + 1..k).map(|cc| a[c][cc] * u[cc]).sum();
             u[c] = (a[c][k] - s) / a[c][c];
         }
-        self.with_controls(t, |i| match held.iter().position(|&h| h == i) {
+        let v = self.with_controls(t, |i| match held.iter().position(|&h| h == i) {
             Some(p) => u[p],
             None => side(i),
-        })
+        });
+        (u, v)
     }
 }
 
@@ -531,7 +537,17 @@ fn planes_run<const K: usize, const N: usize>(
         }
         let set = held(&a.motion);
         let base = a.motion.base_mode();
-        let va = p.velocity(a.t, &set, |i| base.sign(i));
+        // The decision, checked here: every held control inside the box, and every plane the
+        // state is on but does not hold left by the motion to the side it claims (over a step
+        // longer than the event tolerance: a plane reached just after `a` ends a short step).
+        let (u, va) = p.control(a.t, &set, |i| base.sign(i));
+        prop_assert!(u.iter().all(|v| v.abs() <= 1.0 + 1e-7), "{u:?} at {a:?}");
+        for j in (0..K).filter(|j| !set.contains(j)) {
+            if p.surface(j, a.t, &a.x).abs() <= 1e-9 && b.t - a.t > 1e-6 {
+                let w = p.surface_rate(j, a.t, &a.x, &va);
+                prop_assert!(w * base.sign(j) >= -1e-7, "plane {j}: {w} at {a:?}");
+            }
+        }
         let vb = p.velocity(b.t, &set, |i| base.sign(i));
         let dx = (va + vb) * (0.5 * (b.t - a.t));
         let moved = b.x - a.x;
@@ -673,4 +689,78 @@ fn switches_the_equivalent_control_cannot_represent_are_typed_errors() {
         }
         e => panic!("{e}"),
     }
+}
+
+hybrid::model! {
+    /// Four relays that all come to hold, and a clock `y` reset by a jump every time unit.
+    model ClockedRelays {
+        state x0, x1, x2, x3, y;
+        surface s0 = x0;
+        surface s1 = x1;
+        surface s2 = x2;
+        surface s3 = x3;
+        surface tick = y - 1.0;
+        mode Relays {
+            d(x0) = -sign(s0) + 0.1;
+            d(x1) = -sign(s1) - 0.2;
+            d(x2) = -sign(s2) + 0.3;
+            d(x3) = -sign(s3) - 0.4;
+            d(y) = 1.0;
+            on tick rising => Relays { y = 0.0; }
+        }
+    }
+}
+
+/// A jump while switches are held lets them all go and the decision after it holds them
+/// again: at each tick after all four hold (`t = 2, 3, 4`) one event per switch each way, and
+/// the state stays on all four surfaces to the end. (Before, the jump at `t = 1`, with two of
+/// them held on their intersection, left the mode's sides of those two disagreeing with the
+/// engine's and the relays ran away from their surfaces, `x₁ = −1.2` at `t = 2`, without an
+/// event.) And sixty-four relays that start on their
+/// surfaces are decided at once with `max_events_per_instant = 10`: the decision's events
+/// count as one.
+#[test]
+fn a_jump_while_held_and_a_decision_on_many_switches_at_once() {
+    let m = ClockedRelays;
+    let x0 = ClockedRelays::state(1.0, 1.0, 1.0, 1.0, 0.0);
+    let mode = m.start(ClockedRelaysMode::Relays, 0.0, &x0);
+    let traj = simulate(&m, mode, 0.0, x0, 4.5, &Options::default())
+        .unwrap_or_else(|f| panic!("{}", f.error));
+    let jumps: Vec<f64> = traj.events_of(EventKind::Jump).map(|e| e.t).collect();
+    assert_eq!(jumps.len(), 4, "{:?}", traj.events);
+    for (t, want) in jumps.iter().zip([1.0, 2.0, 3.0, 4.0]) {
+        assert!((t - want).abs() < 1e-9, "{jumps:?}");
+    }
+    // Each jump after all four hold lets go of and takes up the four, one event each.
+    for t in [2.0, 3.0, 4.0] {
+        let at = |k| {
+            traj.events
+                .iter()
+                .filter(|e| (e.t - t).abs() < 1e-9 && e.kind == k)
+                .count()
+        };
+        assert_eq!(
+            (at(EventKind::SlidingEnd), at(EventKind::SlidingStart)),
+            (4, 4),
+            "at {t}"
+        );
+    }
+    assert_eq!(traj.last.motion.codimension(), 4, "{}", traj.last.motion);
+    for s in traj.steps.iter().filter(|s| s.t > 1.0 / 0.7 + 1e-9) {
+        assert!(s.x.rows(0, 4).amax() < 1e-10, "{s:?}");
+    }
+
+    let r = Relays::<64>::spread(0.0);
+    let opts = Options::default().max_events_per_instant(10);
+    let traj = simulate(
+        &r,
+        Sides::all_positive(64),
+        0.0,
+        State::<64>::zeros(),
+        1.0,
+        &opts,
+    )
+    .unwrap_or_else(|f| panic!("{}", f.error));
+    assert_eq!(traj.events.len(), 64);
+    assert_eq!(traj.last.motion.codimension(), 64);
 }

@@ -41,11 +41,13 @@
 //! ([`Model::switch_side`]; the `model!` macro's `sign(s)`). For fields affine in the
 //! switches' signs, `f = f₀ + Σᵢ σᵢ gᵢ` (Coulomb friction, relays, sliding-mode control),
 //! Filippov's set on the intersection of the switches `A` held is `f₀ + Σ uᵢ gᵢ`,
-//! `uᵢ ∈ [−1, 1]`, and the engine slides on any number of them ([`Motion::Held`], up to
-//! [`MAX_HELD`]) with Utkin's **equivalent control**: `u` solves `q + M u = 0`,
-//! `qⱼ = dhⱼ/dt|f₀`, `Mⱼᵢ = ∇hⱼ · gᵢ`, at every stage (`k + 1` evaluations of
-//! [`Model::field_with_signs`], `k (k + 1)` rates and an LU factorisation of `M`). A switch is
-//! left where its `uᵢ` reaches `±1`, to that side.
+//! `uᵢ ∈ [−1, 1]`, and the engine slides on any number of them ([`Motion::Held`], switches of
+//! index below [`MAX_HELD`]) with Utkin's **equivalent control**: `u` solves `q + M u = 0`,
+//! `qⱼ = dhⱼ/dt|f₀`, `Mⱼᵢ = ∇hⱼ · gᵢ`, and the velocity is the field with the held signs at
+//! `u` ([`Model::field_with_signs`]). `M` is kept factorised from stage to stage and checked
+//! by the residual of the tangency it gives: a stage on a constant `M` costs two fields, `2k`
+//! rates and two solves (`O(k)` where `M` is diagonal). A switch is left where its `uᵢ`
+//! reaches `±1`, to that side.
 //!
 //! Switches are held on up to three surfaces by the intersection construction above (the
 //! multilinear field, which on sign-affine fields is the same motion); where a fourth switch

@@ -123,6 +123,14 @@ where
             self.x = onto_guard(&mut self.probe, i, self.t, &self.x, hv);
         }
         self.motion = Motion::Mode(mode);
+        // A switch's side is the one the new mode carries (its field reads it): the state may
+        // have landed on the switch (it slid along it before the jump), where `h`'s sign says
+        // nothing and a side kept from before would hide the crossing the field makes.
+        for j in (0..S).filter(|&j| j != i) {
+            if let Some(side) = self.probe.model.switch_side(mode, j) {
+                self.sides[j] = side.as_i8();
+            }
+        }
         self.log(i, EventKind::Jump, before)?;
         self.check_zeno(i, d, mode)
     }

@@ -49,19 +49,24 @@ where
         Ok(Some(set))
     }
 
-    /// `m` with switch `i` on `side`: by the crossing of `i` towards that side.
-    fn with_switch_side(&self, m: Md::Mode, i: usize, side: Side) -> Md::Mode {
+    /// `m` with switch `i` on `side`: by the crossing of `i` towards that side, which the
+    /// contract of [`Model::switch_side`] makes the switch to that mode.
+    fn with_switch_side(&self, m: Md::Mode, i: usize, side: Side) -> Result<Md::Mode, Fault> {
         let model = self.probe.model;
         if model.switch_side(m, i) == Some(side) {
-            return m;
+            return Ok(m);
         }
         let d = match side {
             Side::Positive => Direction::Rising,
             Side::Negative => Direction::Falling,
         };
         match model.transition(m, i, d, self.t, &self.x) {
-            Transition::Switch(n) if model.switch_side(n, i) == Some(side) => n,
-            _ => m,
+            Transition::Switch(n) if model.switch_side(n, i) == Some(side) => Ok(n),
+            _ => {
+                let reason = "crossing a switch does not switch to the mode with its side \
+                              flipped (the contract of `Model::switch_side`)";
+                Err(Fault::from(self.intersection_sliding(&[i], reason)))
+            }
         }
     }
 
@@ -71,7 +76,7 @@ where
     /// `cause` is the switch whose crossing (or exit) asked. Logs one event per switch whose
     /// motion changed, at the same instant: slides that ended, then crossings, then slides
     /// that began (each in surface order); the first names the motion before, every one the
-    /// motion after.
+    /// motion after, and only the first counts towards `max_events_per_instant`.
     pub(super) fn decide_switches(
         &mut self,
         candidates: &[usize],
@@ -80,6 +85,9 @@ where
     ) -> Result<(), Fault> {
         let before = self.motion;
         let old_sides = self.sides;
+        // The motion changes: a kept factorisation of another point's gains would only be a
+        // worse preconditioner (and the projection uses it unchecked).
+        self.probe.held = None;
         let mut all: Vec<usize> = candidates
             .iter()
             .copied()
@@ -92,7 +100,7 @@ where
         }
         let mut mode = before.base_mode();
         for &(i, side) in leaving {
-            mode = self.with_switch_side(mode, i, side);
+            mode = self.with_switch_side(mode, i, side)?;
             self.sides[i] = side.as_i8();
         }
         let (t, x) = (self.t, self.x);
@@ -102,7 +110,7 @@ where
             let g = gains(&mut self.probe, mode, candidates, t, &x)?;
             if !affine(&mut self.probe, mode, &g, t, &x)? {
                 let reason = "the fields are not affine in the signs of the switches reached, \
-                              and the engine slides on more than three surfaces only for fields \
+                              and the engine decides between many switches only for fields \
                               that are";
                 return Err(Fault::from(self.intersection_sliding(candidates, reason)));
             }
@@ -129,7 +137,7 @@ where
             match h {
                 Hold::Held => {
                     // A held switch's side means nothing; the mode keeps it positive.
-                    mode = self.with_switch_side(mode, s, Side::Positive);
+                    mode = self.with_switch_side(mode, s, Side::Positive)?;
                     held.push(s);
                     if self.sides[s] == 0 {
                         self.sides[s] = 1;
@@ -141,7 +149,7 @@ where
                     } else {
                         Side::Positive
                     };
-                    mode = self.with_switch_side(mode, s, side);
+                    mode = self.with_switch_side(mode, s, side)?;
                     self.sides[s] = side.as_i8();
                 }
             }
@@ -170,8 +178,8 @@ where
         };
         changes.sort_by_key(|&(k, s)| (rank(k), s));
         let mut prior = before;
-        for (kind, s) in changes {
-            self.log(s, kind, prior)?;
+        for (n, (kind, s)) in changes.into_iter().enumerate() {
+            self.log_counted(s, kind, prior, n == 0)?;
             prior = self.motion;
         }
         Ok(())

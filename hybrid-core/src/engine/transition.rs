@@ -67,7 +67,8 @@ where
             if let Motion::Held(held) = motion {
                 let mut surfaces: Vec<usize> = held.surfaces().collect();
                 surfaces.push(i);
-                let reason = "sliding on switches reaches a region surface between declared                               modes";
+                let reason = "sliding on switches reaches a region surface between declared \
+                              modes";
                 return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
             }
             match motion {
@@ -143,8 +144,26 @@ where
                 // `settle` decides with the next field whether it crosses or slides again.
                 self.sides[surface] = alpha_side.as_i8();
             }
+            if let Motion::Intersection(x) = before {
+                // Likewise in the mode entered, on its own side of each surface slid along.
+                for &s in x.surfaces() {
+                    if let Some(side) = self.side_of_mode(m, s) {
+                        self.sides[s] = side;
+                    }
+                }
+            }
             self.motion = Motion::Mode(m);
-            self.log(surface, EventKind::SlidingEnd, before)?;
+            if let Motion::Held(held) = before {
+                // Every held switch is let go (on its surface: `settle` decides after the
+                // jump which hold again), one event each, counted as one.
+                let mut prior = before;
+                for (n, s) in held.surfaces().enumerate() {
+                    self.log_counted(s, EventKind::SlidingEnd, prior, n == 0)?;
+                    prior = self.motion;
+                }
+            } else {
+                self.log(surface, EventKind::SlidingEnd, before)?;
+            }
         }
         match transition {
             Transition::None => Ok(()),
@@ -254,6 +273,21 @@ where
         kind: EventKind,
         before: Motion<Md::Mode>,
     ) -> Result<(), Fault> {
+        self.log_counted(surface, kind, before, true)
+    }
+
+    /// [`Self::log`], counting the event towards [`Options::max_events_per_instant`] only when
+    /// `per_instant`: the events after the first of one decision on many switches (one per
+    /// switch whose motion changed) count as that one.
+    ///
+    /// [`Options::max_events_per_instant`]: crate::Options::max_events_per_instant
+    pub(super) fn log_counted(
+        &mut self,
+        surface: usize,
+        kind: EventKind,
+        before: Motion<Md::Mode>,
+        per_instant: bool,
+    ) -> Result<(), Fault> {
         if self.motion != before || kind == EventKind::Jump {
             self.probe.stats.mode_switches += 1;
         }
@@ -269,6 +303,9 @@ where
             return Err(Fault::from(
                 self.event_limit(self.opt.max_events, CHAIN_WINDOW),
             ));
+        }
+        if !per_instant {
+            return Ok(());
         }
         if (self.t - self.instant).abs() <= self.tol.same_instant(self.t) {
             self.events_at_instant += 1;

@@ -327,10 +327,11 @@ where
 ///
 /// `u` comes from `q + M u = 0` with `M` from a kept factorisation, refined by the residual
 /// `r = dh_A/dt|v` (one field and `k` rates each): `u ← u − M⁻¹ r`, until every `|rⱼ|` is
-/// at most `256 ε (‖q‖∞ + ‖M‖∞)` (`M` exact: at once; `M` varying along the motion: within a
-/// few). Where three refinements do not reach it, `M` is computed afresh at `(t, x)` (`k + 1`
-/// fields) and the refinement repeated, its last iterate taken (the rounding of the rates may
-/// exceed the bound). Per stage on a constant `M`: two fields, `2k` rates
+/// at most `256 ε (‖q‖∞ + ‖M‖∞ (1 + ‖u‖∞))` (`M` exact: at once; `M` varying along the
+/// motion: within a few). Where three refinements do not reach it, `M` is computed afresh at
+/// `(t, x)` (`k + 1` fields) and the refinement repeated; its last iterate is taken when its
+/// residual is within `√ε` of those terms (the rates' rounding may exceed the tight bound),
+/// and otherwise the field is not affine in the held signs there: an error. Per stage on a constant `M`: two fields, `2k` rates
 /// and two solves with `M`'s factors (diagonal: `O(k)`).
 pub(crate) fn held_point<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
@@ -352,16 +353,33 @@ where
         let Some(f) = probe.held.as_ref() else {
             break;
         };
-        let tol = 256.0 * f64::EPSILON * (q.amax() + f.size);
+        let size = f.size;
         let Some(mut u) = f.solve(&-&q) else {
             continue;
         };
         for iteration in 0..4 {
             let v = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &u))?;
             let r = rates(probe, held.mode, &surfaces, t, x, &v)?;
-            // With `M` exact at the point, the last refinement is as good as rounding lets it.
-            if r.amax() <= tol || (fresh && iteration == 3) {
+            let scale = q.amax() + size * (1.0 + u.amax());
+            // With `M` exact at the point, the last refinement is as good as rounding lets it;
+            // a residual above `√ε` of the terms then is a field not affine in the held signs
+            // here (affinity is checked where the motion begins only).
+            if r.amax() <= 256.0 * f64::EPSILON * scale {
                 return Ok((v, u, f0));
+            }
+            if fresh && iteration == 3 {
+                if r.amax() <= f64::EPSILON.sqrt() * scale {
+                    return Ok((v, u, f0));
+                }
+                return Err(Fault::from(Error::IntersectionSliding {
+                    surfaces: surfaces
+                        .iter()
+                        .map(|&s| crate::error::SurfaceRef::of(probe.model, s))
+                        .collect(),
+                    reason: "no control keeps the state on the held switches: the field is not \
+                             affine in their signs here",
+                    at: at(probe.model, t, &Motion::Held(held), x),
+                }));
             }
             let Some(du) = probe.held.as_ref().and_then(|f| f.solve(&r)) else {
                 break;
@@ -453,7 +471,7 @@ where
 }
 
 /// Where a switch is in a solution of the box complementarity problem.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum Hold {
     /// `u = −1`: on the negative side, moving into it (`w ≤ 0`).
     Negative,
@@ -502,7 +520,8 @@ fn tolerances(m: &DMatrix<f64>, q: &DVector<f64>) -> (f64, f64) {
 }
 
 /// The first switch (least index) at which `set` violates the complementarity conditions,
-/// with the classification it moves to.
+/// with the classification it moves to (a held switch whose control is at its bound, within
+/// the tolerance, belongs on the bound: the motion would begin at its exit).
 fn violation(
     set: &[Hold],
     u: &DVector<f64>,
@@ -510,8 +529,8 @@ fn violation(
     tol: (f64, f64),
 ) -> Option<(usize, Hold)> {
     (0..set.len()).find_map(|i| match set[i] {
-        Hold::Held if u[i] < -1.0 - tol.0 => Some((i, Hold::Negative)),
-        Hold::Held if u[i] > 1.0 + tol.0 => Some((i, Hold::Positive)),
+        Hold::Held if u[i] <= -1.0 + tol.0 => Some((i, Hold::Negative)),
+        Hold::Held if u[i] >= 1.0 - tol.0 => Some((i, Hold::Positive)),
         Hold::Negative if w[i] > tol.1 => Some((i, Hold::Held)),
         Hold::Positive if w[i] < -tol.1 => Some((i, Hold::Held)),
         _ => None,
@@ -520,12 +539,18 @@ fn violation(
 
 /// The solution of the box complementarity problem `(M, q)` (module docs) reached from the
 /// classification `start` by principal pivoting with the least-index rule, or `None` where
-/// the search finds no solution within `100 + 10 k²` pivots (or meets a singular block).
+/// the search finds no solution within `100 + 10 k²` pivots, comes back to a classification
+/// it has visited (a cycle), or meets a singular block.
 pub(crate) fn active_set(m: &DMatrix<f64>, q: &DVector<f64>, start: &[Hold]) -> Option<Vec<Hold>> {
     let tol = tolerances(m, q);
     let mut set = start.to_vec();
     let k = set.len();
+    let mut visited = std::collections::HashSet::new();
     for _ in 0..100 + 10 * k * k {
+        if !visited.insert(set.clone()) {
+            // A cycle: the least-index rule only terminates for P-matrices.
+            return None;
+        }
         let (u, w) = solve_set(m, q, &set)?;
         match violation(&set, &u, &w, tol) {
             None => return Some(set),

@@ -257,13 +257,13 @@ fn cross_numerator(
     }
 }
 
-/// `Model::filippov_point`: one arm per surface and ordered pair of neighbouring region modes,
-/// with both fields and both rates in straight-line code so that what the fields share is
-/// computed once; other arguments take the generic path. `None` without region surfaces.
 /// The most pairs of neighbouring modes times states whose fused Filippov functions are
 /// forced inline into the stepper's stages; beyond, they are kept out of line.
 const INLINE_BUDGET: usize = 1024;
 
+/// `Model::filippov_point`: one arm per surface and ordered pair of neighbouring region modes,
+/// with both fields and both rates in straight-line code so that what the fields share is
+/// computed once; other arguments take the generic path. `None` without region surfaces.
 pub(super) fn filippov_fn(
     checked: &Checked,
     n: usize,
