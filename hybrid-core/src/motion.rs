@@ -170,6 +170,12 @@ impl<M> Held<M> {
         })
     }
 
+    /// The lowest-indexed held switch.
+    fn first(&self) -> Option<usize> {
+        let w = self.held.iter().position(|&w| w != 0)?;
+        Some(64 * w + self.held[w].trailing_zeros() as usize)
+    }
+
     /// How many switches are held.
     pub fn count(&self) -> usize {
         self.held.iter().map(|w| w.count_ones() as usize).sum()
@@ -232,18 +238,21 @@ impl<M: Copy> Motion<M> {
         match *self {
             Motion::Mode(_) => None,
             Motion::Intersection(i) => Some(i.surfaces[0]),
-            Motion::Held(h) => h.surfaces().next(),
+            Motion::Held(h) => h.first(),
             Motion::Filippov(Slide { surface, .. })
             | Motion::Constrained(Contact { surface, .. }) => Some(surface),
         }
     }
 
     /// Whether the motion slides along surface `i`.
+    #[inline]
     pub fn slides_on(&self, i: usize) -> bool {
         match self {
+            Motion::Mode(_) => false,
+            Motion::Filippov(s) => s.surface == i,
+            Motion::Constrained(c) => c.surface == i,
             Motion::Intersection(x) => x.surfaces().contains(&i),
             Motion::Held(h) => h.holds(i),
-            _ => self.sliding_surface() == Some(i),
         }
     }
 

@@ -5,11 +5,12 @@
 use super::detect::{Found, StepEnd};
 use super::{Engine, Watched};
 use crate::error::{Error, Fault};
+use crate::eval::Probe;
 use crate::geometry::{gradient, onto_guard};
 use crate::model::{Model, State};
-use crate::motion::Motion;
 use crate::motion::MAX_SURFACES;
 use crate::motion::{Contact, Intersection, Slide};
+use crate::motion::{Exits, Held, Motion};
 use crate::options::{Method, SlidingMethod};
 use crate::sliding::constrained::contact_velocity;
 use crate::sliding::constrained::ConstrainedStage;
@@ -21,7 +22,7 @@ use crate::sliding::intersection::{fold_step, IntersectionStage, FOLD_EXIT};
 use crate::sliding::StageEnd;
 use crate::stepper::control::Controller;
 use crate::stepper::scaled_norm;
-use crate::stepper::Stepper;
+use crate::stepper::{Attempt, Stepper};
 use crate::trajectory::Termination;
 use nalgebra::DVector;
 
@@ -147,8 +148,7 @@ where
                     (a.x, end, a.error)
                 }
                 Motion::Held(held) => {
-                    let mut stage = HeldStage { probe, held };
-                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
+                    let a = attempt_held(&mut self.stepper, probe, held, (t, &x, &f), h_try)?;
                     let end = a.f.map(|(f, e)| (f, Some(StageEnd::Held(e))));
                     (a.x, end, a.error)
                 }
@@ -328,6 +328,37 @@ where
         }
         Ok(Next::Done)
     }
+
+    /// [`Self::project`] on held switches: Newton along the gains ([`onto_held`]); out of
+    /// line, off the path of the other motions.
+    #[inline(never)]
+    fn project_held(&mut self, held: Held<Md::Mode>) -> Result<bool, Fault> {
+        // Newton along the gains ([`onto_held`]).
+        let surfaces: Vec<usize> = held.surfaces().collect();
+        let mut moved = false;
+        for _ in 0..2 {
+            let mut h = DVector::zeros(surfaces.len());
+            for (hj, &s) in h.iter_mut().zip(&surfaces) {
+                *hj = self.surface_here(s)?;
+            }
+            if h.iter().all(|&v| v == 0.0) {
+                break;
+            }
+            let Some(dx) = onto_held(&mut self.probe, held, self.t, &self.x, &h)? else {
+                break;
+            };
+            let (atol, rtol) = (self.opt.atol, self.opt.rtol);
+            if !dx.iter().all(|v| v.is_finite())
+                || scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3
+            {
+                break;
+            }
+            self.x += dx;
+            moved = true;
+        }
+        Ok(moved)
+    }
+
     /// Projects a sliding state back onto its surface and says whether the state moved: for
     /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
     /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
@@ -413,32 +444,7 @@ where
                 }
                 Ok(moved)
             }
-            Motion::Held(held) => {
-                // Newton along the gains ([`onto_held`]).
-                let surfaces: Vec<usize> = held.surfaces().collect();
-                let mut moved = false;
-                for _ in 0..2 {
-                    let mut h = DVector::zeros(surfaces.len());
-                    for (hj, &s) in h.iter_mut().zip(&surfaces) {
-                        *hj = self.surface_here(s)?;
-                    }
-                    if h.iter().all(|&v| v == 0.0) {
-                        break;
-                    }
-                    let Some(dx) = onto_held(&mut self.probe, held, self.t, &self.x, &h)? else {
-                        break;
-                    };
-                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-                    if !dx.iter().all(|v| v.is_finite())
-                        || scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3
-                    {
-                        break;
-                    }
-                    self.x += dx;
-                    moved = true;
-                }
-                Ok(moved)
-            }
+            Motion::Held(held) => self.project_held(held),
             Motion::Constrained(Contact {
                 surface,
                 mode,
@@ -462,4 +468,22 @@ where
             }
         }
     }
+}
+
+/// A step of sliding on held switches: out of line, so that a model without switches (all the
+/// others) does not carry its stepper's instance inside the step loop (it cost the contact
+/// row of `sliding_ratio` 5–10 %).
+#[inline(never)]
+fn attempt_held<Md, St, const N: usize, const S: usize>(
+    stepper: &mut St,
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    (t, x, f): (f64, &State<N>, &State<N>),
+    h: f64,
+) -> Result<Attempt<N, Exits>, Fault>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    stepper.attempt(&mut HeldStage { probe, held }, t, x, f, h)
 }

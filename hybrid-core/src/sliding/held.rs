@@ -400,6 +400,7 @@ where
 
 /// The velocity of sliding on the held switches at `(t, x)` and its exit values: the first is
 /// `minᵢ (1 − |uᵢ|)`, the others unused (`+∞`) ([`held_point`]).
+#[inline(never)]
 pub(crate) fn held_eval<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
@@ -422,6 +423,7 @@ where
 /// are `h`: `−Σᵢ cᵢ gᵢ` with `M c = h` (it moves `hⱼ` by `−(M c)ⱼ = −hⱼ`), as
 /// `f(σ_A = c) − f₀` in one field evaluation, with the kept factorisation of `M` (or a fresh
 /// one). `None` where `M` is singular.
+#[inline(never)]
 pub(crate) fn onto_held<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
