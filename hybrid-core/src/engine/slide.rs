@@ -355,14 +355,15 @@ where
             }
         }
         // No sliding on the intersection holds the state: on a corner of two surfaces it
-        // leaves in the motion consistent with every field around it.
-        match (k, point.leave(None)) {
-            (1, Some(leave)) => {
+        // leaves in the motion consistent with every field around it (the corner's
+        // decision is for two surfaces only).
+        if k == 1 {
+            if let Some(leave) = point.leave(None) {
                 self.leave_corner([joined[0], joined[1]], &modes, leave)?;
-                Ok(true)
+                return Ok(true);
             }
-            _ => Ok(false),
         }
+        Ok(false)
     }
 
     /// The set of `k` surfaces `surfaces` with the modes `near` at its corners (the motion
