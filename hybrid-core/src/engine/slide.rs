@@ -503,7 +503,7 @@ where
         leave: Leave,
     ) -> Result<(), Fault> {
         let before = self.motion;
-        let old_sides = surfaces.map(|s| self.sides[s]);
+        let old = surfaces.map(|s| (s, self.sides[s]));
         match leave {
             Leave::Mode(c) => {
                 self.motion = Motion::Mode(modes[c]);
@@ -524,30 +524,7 @@ where
             }
         }
         let _ = self.project(None)?;
-        let mut changes: Vec<(EventKind, usize)> = Vec::with_capacity(2);
-        for (j, &s) in surfaces.iter().enumerate() {
-            match (before.slides_on(s), self.motion.slides_on(s)) {
-                (true, false) => changes.push((EventKind::SlidingEnd, s)),
-                (false, true) => changes.push((EventKind::SlidingStart, s)),
-                (false, false) if old_sides[j] != self.sides[s] => {
-                    changes.push((EventKind::Crossing, s));
-                }
-                _ => {}
-            }
-        }
-        // Slides ended, then crossings, then slides begun (each in surface order).
-        let rank = |k: EventKind| match k {
-            EventKind::SlidingEnd => 0,
-            EventKind::Crossing => 1,
-            _ => 2,
-        };
-        changes.sort_by_key(|&(k, s)| (rank(k), s));
-        let mut prior = before;
-        for (kind, s) in changes {
-            self.log(s, kind, prior)?;
-            prior = self.motion;
-        }
-        Ok(())
+        self.log_changes(before, &old, true)
     }
 
     /// The region surface other than `j` that the state, in mode `m`, is on (`|h| ≤

@@ -4,7 +4,6 @@
 
 use super::Engine;
 use crate::error::Fault;
-use crate::event::EventKind;
 use crate::model::{Direction, Model, Transition, Watch};
 use crate::motion::{Held, Motion, Side, MAX_HELD};
 use crate::sliding::held::{affine, decide, gains, Hold};
@@ -84,7 +83,6 @@ where
         cause: usize,
     ) -> Result<(), Fault> {
         let before = self.motion;
-        let old_sides = self.sides;
         // The motion changes: a kept factorisation of another point's gains would only be a
         // worse preconditioner (and the projection uses it unchecked).
         self.probe.held = None;
@@ -94,6 +92,7 @@ where
             .chain(leaving.iter().map(|l| l.0))
             .collect();
         all.sort_unstable();
+        let old: Vec<(usize, i8)> = all.iter().map(|&s| (s, self.sides[s])).collect();
         if all.iter().any(|&s| s >= MAX_HELD) {
             let reason = "a switch of index MAX_HELD or beyond is reached";
             return Err(Fault::from(self.intersection_sliding(&all, reason)));
@@ -160,29 +159,7 @@ where
             Motion::Held(Held::new(mode, held))
         };
         let _ = self.project(None)?;
-        let mut changes: Vec<(EventKind, usize)> = Vec::new();
-        for &s in &all {
-            match (before.slides_on(s), self.motion.slides_on(s)) {
-                (true, false) => changes.push((EventKind::SlidingEnd, s)),
-                (false, true) => changes.push((EventKind::SlidingStart, s)),
-                (false, false) if old_sides[s] != self.sides[s] => {
-                    changes.push((EventKind::Crossing, s));
-                }
-                _ => {}
-            }
-        }
-        let rank = |k: EventKind| match k {
-            EventKind::SlidingEnd => 0,
-            EventKind::Crossing => 1,
-            _ => 2,
-        };
-        changes.sort_by_key(|&(k, s)| (rank(k), s));
-        let mut prior = before;
-        for (n, (kind, s)) in changes.into_iter().enumerate() {
-            self.log_counted(s, kind, prior, n == 0)?;
-            prior = self.motion;
-        }
-        Ok(())
+        self.log_changes(before, &old, false)
     }
 
     /// Ends sliding on held switches at a located exit: every switch whose control is at its

@@ -266,6 +266,40 @@ where
         Ok(true)
     }
 
+    /// Logs one event per surface of `old` (each with its side before) whose motion changed
+    /// from `before` to the current one, all at this instant: slides that ended, then
+    /// crossings (a side changed), then slides that began, each in surface order. The first
+    /// names the motion before, every one the motion after; all count towards
+    /// `max_events_per_instant` when `each_counts`, else only the first (one decision).
+    pub(super) fn log_changes(
+        &mut self,
+        before: Motion<Md::Mode>,
+        old: &[(usize, i8)],
+        each_counts: bool,
+    ) -> Result<(), Fault> {
+        let mut changes: Vec<(EventKind, usize)> = Vec::with_capacity(old.len());
+        for &(s, side) in old {
+            match (before.slides_on(s), self.motion.slides_on(s)) {
+                (true, false) => changes.push((EventKind::SlidingEnd, s)),
+                (false, true) => changes.push((EventKind::SlidingStart, s)),
+                (false, false) if side != self.sides[s] => changes.push((EventKind::Crossing, s)),
+                _ => {}
+            }
+        }
+        let rank = |k: EventKind| match k {
+            EventKind::SlidingEnd => 0,
+            EventKind::Crossing => 1,
+            _ => 2,
+        };
+        changes.sort_by_key(|&(k, s)| (rank(k), s));
+        let mut prior = before;
+        for (n, (kind, s)) in changes.into_iter().enumerate() {
+            self.log_counted(s, kind, prior, each_counts || n == 0)?;
+            prior = self.motion;
+        }
+        Ok(())
+    }
+
     /// Appends an event to the log, enforcing the event limits.
     pub(super) fn log(
         &mut self,
