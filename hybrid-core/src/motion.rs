@@ -1,7 +1,7 @@
 //! The motion that moves the state: a mode's own field, Filippov sliding on a surface or an
 //! intersection of surfaces, or a contact on a guard, with its display.
 
-use crate::model::Direction;
+use crate::model::{Direction, Model, Watch};
 use core::fmt::{self, Debug, Display};
 
 /// A side of a switching surface: where `h < 0` or where `h > 0`.
@@ -253,6 +253,20 @@ impl<M: Copy> Motion<M> {
             Motion::Constrained(c) => c.surface == i,
             Motion::Intersection(x) => x.surfaces().contains(&i),
             Motion::Held(h) => h.holds(i),
+        }
+    }
+
+    /// Which crossings of surface `i` are events in this motion: none of a surface it slides
+    /// along, else those its base mode watches ([`Model::watch`]).
+    #[inline]
+    pub(crate) fn watch<Md, const N: usize, const S: usize>(&self, model: &Md, i: usize) -> Watch
+    where
+        Md: Model<N, S, Mode = M> + ?Sized,
+    {
+        if self.slides_on(i) {
+            Watch::Ignore
+        } else {
+            model.watch(self.base_mode(), i)
         }
     }
 

@@ -2,16 +2,19 @@
 //! and exit functions over the step's dense output, the interior extrema that hide a pair of
 //! crossings, and the root of the earliest.
 
+use super::tolerance::Tolerances;
 use super::{Engine, Watched};
 use crate::error::Fault;
+use crate::eval::Probe;
 use crate::geometry::exact_rate_derivative;
 use crate::model::{Direction, Model, State, Watch};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
+use crate::options::Options;
 use crate::root::narrow;
 use crate::sliding::{exit_values, known_exits, motion_eval, StageEnd};
 use crate::stepper::Stepper;
 
-/// What [`Engine::interior`] found of a switching function inside a step.
+/// What [`Search::interior`] found of a switching function inside a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum Interior {
     /// It stays on its side.
@@ -114,7 +117,7 @@ pub(super) struct StepEnd<const N: usize, const S: usize> {
     pub e1: Exits,
 }
 
-/// What the search over an accepted step found ([`Engine::search`]).
+/// What the search over an accepted step found ([`Search::run`]).
 pub(super) enum Found<const N: usize, const S: usize> {
     /// A watched function whose course inside the step the step's quartic model does not
     /// resolve ([`Interior::Unresolved`]): the step is to be shortened.
@@ -132,11 +135,8 @@ where
     Md: Model<N, S>,
     St: Stepper<N>,
 {
-    /// The search over the step just attempted, `[t, t₁]` of size `h` ending at `x₁` (with
-    /// the last stage's velocity, when the stepper has it): the values at its end, the points
-    /// inside it past a surface ([`Self::interior`]) and its earliest event. It changes nothing
-    /// of the run's state but the evaluation counts and the dense-output cache; the step loop
-    /// applies what it found ([`Self::advance`]).
+    /// The search over the step just attempted ([`Search::run`]), from the run's state at the
+    /// start of the step.
     #[inline(always)]
     pub(super) fn search(
         &mut self,
@@ -145,23 +145,84 @@ where
         x1: &State<N>,
         stage_end: Option<(State<N>, Option<StageEnd<N>>)>,
     ) -> Result<Found<N, S>, Fault> {
+        Search {
+            probe: &mut self.probe,
+            stepper: &self.stepper,
+            opt: self.opt,
+            tol: self.tol,
+            motion: self.motion,
+            t: self.t,
+            x: &self.x,
+            f: &self.f,
+            sides: &self.sides,
+            hs: &self.hs,
+            rates: &self.rates,
+            exits: &self.exits,
+            dense: None,
+        }
+        .run(t1, h, x1, stage_end)
+    }
+}
+
+/// What the search over one step reads of the run: its state at the start of the step
+/// (time, state, velocity, motion, sides, and the values, rates and exit values there), the
+/// options and the stepper's dense output. It changes nothing of the run: the probe's
+/// evaluation counts, and its own cache of the last dense-output point, are all it writes.
+pub(super) struct Search<'s, 'a, Md, St, const N: usize, const S: usize>
+where
+    Md: Model<N, S>,
+{
+    probe: &'s mut Probe<'a, Md, N, S>,
+    stepper: &'s St,
+    opt: &'a Options,
+    tol: Tolerances,
+    motion: Motion<Md::Mode>,
+    t: f64,
+    x: &'s State<N>,
+    f: &'s State<N>,
+    sides: &'s [i8; S],
+    hs: &'s [f64; S],
+    rates: &'s [f64; S],
+    exits: &'s Exits,
+    /// The last dense-output point of the step, `(θ, x)`: several watched functions are often
+    /// evaluated at the same `θ`.
+    dense: Option<(f64, State<N>)>,
+}
+
+impl<'s, 'a, Md, St, const N: usize, const S: usize> Search<'s, 'a, Md, St, N, S>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    /// The search over the step just attempted, `[t, t₁]` of size `h` ending at `x₁` (with
+    /// the last stage's velocity, when the stepper has it): the values at its end, the points
+    /// inside it past a surface ([`Self::interior`]) and its earliest event. The step loop
+    /// applies what it found (`Engine::advance`).
+    #[inline(always)]
+    fn run(
+        mut self,
+        t1: f64,
+        h: f64,
+        x1: &State<N>,
+        stage_end: Option<(State<N>, Option<StageEnd<N>>)>,
+    ) -> Result<Found<N, S>, Fault> {
         let (f1, point) = match stage_end {
             Some(e) => e,
-            None => motion_eval(&mut self.probe, self.motion, t1, x1)?,
+            None => motion_eval(self.probe, self.motion, t1, x1)?,
         };
         let mut h1 = [0.0; S];
         let mut r1 = [0.0; S];
         let mut watched = [Watch::Ignore; S];
         for i in 0..S {
-            h1[i] = self.surface(i, t1, x1)?;
-            watched[i] = self.watch(i);
+            h1[i] = self.probe.surface(&self.motion, i, t1, x1)?;
+            watched[i] = self.motion.watch(self.probe.model, i);
             if watched[i] != Watch::Ignore {
                 r1[i] = self.probe.rate(self.motion.base_mode(), i, t1, x1, &f1)?;
             }
         }
         let e1 = match known_exits(self.motion, point.as_ref()) {
             Some(e) => e,
-            None => exit_values(&mut self.probe, self.motion, t1, x1)?,
+            None => exit_values(self.probe, self.motion, t1, x1)?,
         };
 
         // Points inside the step past a surface, before its end.
@@ -207,20 +268,18 @@ where
 
     /// Value of a watched function on the dense output at `θ` of a step from `t` of size `h`.
     fn watched_at(&mut self, w: Watched, t: f64, h: f64, theta: f64) -> Result<f64, Fault> {
-        // Several watched functions are often evaluated at the same θ of a step: interpolate
-        // once.
-        let x = match self.dense_cache {
+        let x = match self.dense {
             Some((th, x)) if th == theta => x,
             _ => {
                 let x = self.stepper.interpolate(theta);
-                self.dense_cache = Some((theta, x));
+                self.dense = Some((theta, x));
                 x
             }
         };
         let tt = t + theta * h;
         match w {
-            Watched::Surface(i) => self.surface(i, tt, &x),
-            Watched::Exit(k) => Ok(exit_values(&mut self.probe, self.motion, tt, &x)?[k]),
+            Watched::Surface(i) => self.probe.surface(&self.motion, i, tt, &x),
+            Watched::Exit(k) => Ok(exit_values(self.probe, self.motion, tt, &x)?[k]),
         }
     }
 
@@ -400,10 +459,9 @@ where
         let Motion::Mode(mode) = self.motion else {
             return Ok(false);
         };
-        let (t0, x0, f0) = (self.t, self.x, self.f);
+        let (t0, x0, f0) = (self.t, *self.x, *self.f);
         for (theta, t, x, f) in [(0.0, t0, &x0, &f0), (1.0, t1, x1, f1)] {
-            let Some(kappa) = exact_rate_derivative(&mut self.probe, mode, i, (t, 1.0), x, f)
-            else {
+            let Some(kappa) = exact_rate_derivative(self.probe, mode, i, (t, 1.0), x, f) else {
                 return Ok(false);
             };
             if (side * h * h * kappa - q.curvature(theta)).abs() > 8.0 * margin.max(0.0) {

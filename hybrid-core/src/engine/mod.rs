@@ -4,22 +4,28 @@
 //! switching function at the end of the step and compares its sign with the side the state was
 //! on; a watched surface past which the end lies, or which the quartic model of the step
 //! (values and rates at the ends, the value at the midpoint) shows dipping past zero inside it
-//! (`Engine::interior`, in [`detect`]), is located on the dense output by the root finder (for an
-//! adaptive method after retrying the step shortened to end just past the event, where the
+//! (`Search::interior`, in [`detect`]), is located on the dense output by the root finder (for
+//! an adaptive method after retrying the step shortened to end just past the event, where the
 //! interpolant is as accurate as the step); a step the quartic does not represent is rejected
 //! and halved. The earliest event is taken (ties go to the lowest surface index), the step is
 //! cut there, the transition is applied at the first point past the crossing, and the state is
 //! *settled*: every surface the state sits on is examined with the new field, which decides
 //! between crossing, sliding and a further event at the same instant.
 //!
-//! The [`Engine`] is the run's state; its methods live in one file per job: [`step`] (the run
-//! loop, a step's attempt and its acceptance), [`detect`] (the earliest event of a step),
-//! [`transition`] (what a crossing does), [`jump`] (guarded resets), [`slide`] (entering and
-//! leaving sliding motions; the projection after a step is in [`step`]), [`settle`] (the motion on the surfaces the state sits on),
-//! [`zeno`] (accumulating jumps) and [`seed`] (the seed paper's bisection).
+//! Finding an event and applying it are separate. [`detect`] is the search over one step: a
+//! `Search` reads the run's state at the start of the step and returns what it found,
+//! changing nothing of the run. The [`Engine`] is the run's state, and applies what was
+//! found; its methods live in one file per job: [`step`] (the run loop, a step's attempt and
+//! its acceptance), [`transition`] (what a crossing does), [`jump`] (guarded resets),
+//! [`slide`] (entering and leaving sliding motions), [`switches`] (the decision on many
+//! switches at once), [`settle`] (the motion on the surfaces the state sits on), [`zeno`]
+//! (accumulating jumps), [`seed`] (the seed paper's bisection) and [`log`] (the event log and
+//! its limits, which every effect ends in). The motions themselves (velocity, stages, exits,
+//! projection) are in [`crate::sliding`]; the tolerances, one per job, in [`tolerance`].
 
 mod detect;
 mod jump;
+mod log;
 mod seed;
 mod settle;
 mod slide;
@@ -39,7 +45,8 @@ use crate::model::{Model, State, Watch};
 use crate::motion::Contact;
 use crate::motion::{Exits, Motion, MAX_SURFACES};
 use crate::options::{Method, Options};
-use crate::sliding::{exits_at, motion_eval, motion_velocity};
+use crate::sliding::filippov::FilippovEnd;
+use crate::sliding::{exits_at, motion_eval, motion_velocity, project};
 use crate::stepper::control;
 use crate::stepper::{DormandPrince, Euler, Rk4, Stepper};
 use crate::trajectory::{Failure, Sample, Stats, Termination, Trajectory};
@@ -244,8 +251,6 @@ where
     zeno: [Bounces; S],
     /// How the run ended (a Zeno accumulation sets it before the end of the span).
     termination: Termination<Md::Mode, N>,
-    /// The last dense-output point of the current step, `(θ, x)`.
-    dense_cache: Option<(f64, State<N>)>,
     /// Whether the current step is the retry of a step cut short at an event.
     retrying: bool,
     /// The longest next step: the flight of a bounce that begins on a watched surface
@@ -289,7 +294,6 @@ where
             events_at_instant: 0,
             zeno: [Bounces::default(); S],
             termination: Termination::Completed,
-            dense_cache: None,
             retrying: false,
             bounce: f64::INFINITY,
         }
@@ -316,11 +320,7 @@ where
 
     /// Whether surface `i` is watched for crossings in the current motion.
     fn watch(&self, i: usize) -> Watch {
-        if self.motion.slides_on(i) {
-            Watch::Ignore
-        } else {
-            self.probe.model.watch(self.motion.base_mode(), i)
-        }
+        self.motion.watch(self.probe.model, i)
     }
 
     /// Runs to the end of the span (or to a Zeno termination) and returns the trajectory, or the
@@ -410,6 +410,21 @@ where
             });
             self.next_output += 1;
         }
+    }
+
+    /// Projects a sliding state back onto its surfaces ([`crate::sliding::project`]) and says
+    /// whether the state moved; `known`, the surface value and Filippov point already
+    /// evaluated at the current state.
+    fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Fault> {
+        let scale = (self.opt.atol, self.opt.rtol);
+        project(
+            &mut self.probe,
+            self.motion,
+            self.t,
+            &mut self.x,
+            scale,
+            known,
+        )
     }
 
     fn record_step(&mut self) {

@@ -1,7 +1,7 @@
 //! Settling the state on the surfaces it starts (or lands) on: which side each is on, and the
 //! motion the fields there give.
 
-use super::transition::CHAIN_WINDOW;
+use super::log::CHAIN_WINDOW;
 use super::Engine;
 use crate::error::Fault;
 use crate::geometry::{rate_change, rate_estimate};

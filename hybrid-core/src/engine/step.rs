@@ -1,30 +1,18 @@
-//! One step of the run loop: the attempt with the motion's own stages, the step-size control,
-//! the acceptance of the step up to its earliest event, and the projection of a sliding state
-//! back onto its surfaces.
+//! One step of the run loop: the attempt with the motion's own stages
+//! ([`crate::sliding::attempt`]), the step-size control, and the acceptance of the step up to
+//! its earliest event.
 
 use super::detect::{Found, StepEnd};
 use super::{Engine, Watched};
 use crate::error::{Error, Fault};
-use crate::eval::Probe;
-use crate::geometry::{gradient, onto_guard};
 use crate::model::{Model, State};
-use crate::motion::MAX_SURFACES;
-use crate::motion::{Contact, Intersection, Slide};
-use crate::motion::{Exits, Held, Motion};
+use crate::motion::{Intersection, Motion};
 use crate::options::{Method, SlidingMethod};
-use crate::sliding::constrained::contact_velocity;
-use crate::sliding::constrained::ConstrainedStage;
-use crate::sliding::filippov::FilippovStage;
-use crate::sliding::filippov::{filippov_eval, FilippovEnd};
-use crate::sliding::held::{onto_held, HeldStage};
-use crate::sliding::intersection::onto_surfaces;
-use crate::sliding::intersection::{fold_step, IntersectionStage, FOLD_EXIT};
-use crate::sliding::StageEnd;
+use crate::sliding::intersection::{fold_step, FOLD_EXIT};
+use crate::sliding::{attempt, StageEnd};
 use crate::stepper::control::Controller;
-use crate::stepper::scaled_norm;
-use crate::stepper::{Attempt, Stepper};
+use crate::stepper::Stepper;
 use crate::trajectory::Termination;
-use nalgebra::DVector;
 
 /// A step with an event is retried ending this fraction of the step past the event.
 const RETRY_MARGIN: f64 = 1e-3;
@@ -89,87 +77,15 @@ where
                 }));
             }
             let (t, x, f) = (self.t, self.x, self.f);
-            let model = self.probe.model;
             let motion = self.motion;
             let fold0 = self.exits[FOLD_EXIT];
-            let probe = &mut self.probe;
-            self.dense_cache = None;
-            // One stepper instance per kind of motion, so that each stage runs the motion's own
-            // code (inlined into the stepper) without dispatching on the motion. The last
-            // stage's evaluation (Dormand–Prince's last stage, RK4's f₁ are the end point's)
-            // comes back with what the end of the step needs of a sliding motion.
-            let (x1, end, error) = match motion {
-                Motion::Mode(m) => {
-                    let mut stage = |tt, xx: &State<N>| probe.field(m, tt, xx);
-                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
-                    (a.x, a.f.map(|(f, ())| (f, None)), a.error)
-                }
-                Motion::Filippov(Slide {
-                    surface,
-                    alpha,
-                    beta,
-                    alpha_side,
-                }) => {
-                    let mut stage = FilippovStage {
-                        surface,
-                        alpha,
-                        beta,
-                        alpha_side,
-                        probe,
-                    };
-                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
-                    let end = match a.f {
-                        Some((f, p)) => {
-                            if let Some(e) = p.na_error(model, surface, &motion, t + h_try, &a.x) {
-                                return Err(Fault::from(e));
-                            }
-                            Some((f, Some(StageEnd::Filippov(p))))
-                        }
-                        None => None,
-                    };
-                    (a.x, end, a.error)
-                }
-                Motion::Intersection(Intersection {
-                    surfaces,
-                    count,
-                    modes,
-                    branch,
-                    ..
-                }) => {
-                    let mut stage = IntersectionStage {
-                        surfaces,
-                        count,
-                        modes,
-                        branch: u8::from(branch),
-                        probe,
-                    };
-                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
-                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
-                    (a.x, end, a.error)
-                }
-                Motion::Held(held) => {
-                    let a = attempt_held(&mut self.stepper, probe, held, (t, &x, &f), h_try)?;
-                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Held(e))));
-                    (a.x, end, a.error)
-                }
-                Motion::Constrained(Contact {
-                    surface,
-                    mode,
-                    direction,
-                    order,
-                }) => {
-                    let mut stage = ConstrainedStage {
-                        probe,
-                        surface,
-                        mode,
-                        direction,
-                        order,
-                    };
-                    let a = self.stepper.attempt(&mut stage, t, &x, &f, h_try)?;
-                    let end = a.f.map(|(f, e)| (f, Some(StageEnd::Contact(e))));
-                    (a.x, end, a.error)
-                }
-            };
+            let (x1, end, error) = attempt(
+                &mut self.stepper,
+                &mut self.probe,
+                motion,
+                (t, &x, &f),
+                h_try,
+            )?;
             if self.stepper.adaptive() {
                 if error.is_nan() || error > 1.0 {
                     self.probe.stats.steps_rejected += 1;
@@ -328,162 +244,4 @@ where
         }
         Ok(Next::Done)
     }
-
-    /// [`Self::project`] on held switches: Newton along the gains ([`onto_held`]); out of
-    /// line, off the path of the other motions.
-    #[inline(never)]
-    fn project_held(&mut self, held: Held<Md::Mode>) -> Result<bool, Fault> {
-        // Newton along the gains ([`onto_held`]).
-        let surfaces: Vec<usize> = held.surfaces().collect();
-        let mut moved = false;
-        for _ in 0..2 {
-            let mut h = DVector::zeros(surfaces.len());
-            for (hj, &s) in h.iter_mut().zip(&surfaces) {
-                *hj = self.surface_here(s)?;
-            }
-            if h.iter().all(|&v| v == 0.0) {
-                break;
-            }
-            let Some(dx) = onto_held(&mut self.probe, held, self.t, &self.x, &h)? else {
-                break;
-            };
-            let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-            if !dx.iter().all(|v| v.is_finite())
-                || scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3
-            {
-                break;
-            }
-            self.x += dx;
-            moved = true;
-        }
-        Ok(moved)
-    }
-
-    /// Projects a sliding state back onto its surface and says whether the state moved: for
-    /// Filippov sliding Newton steps along `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`),
-    /// skipped while that correction is below a thousandth of the tolerance (scaled norm; the
-    /// state then keeps its velocity, first-same-as-last); on an intersection the orthogonal
-    /// Newton step onto all its surfaces ([`onto_surfaces`], skipped likewise); for a contact
-    /// a Newton step along the gradient (`x ← x − h ∇h/‖∇h‖²`) and, at second order, one
-    /// along the impact direction onto `dh/dt = 0` (`x ← x − d r / D_d r`).
-    ///
-    /// `known`, when given, is the surface value and the Filippov point already evaluated at the
-    /// current state. The Newton step converges quadratically, so a second one is taken only if
-    /// the first leaves the correction above that threshold.
-    pub(super) fn project(&mut self, known: Option<(f64, FilippovEnd<N>)>) -> Result<bool, Fault> {
-        match self.motion {
-            Motion::Mode(_) => Ok(false),
-            Motion::Filippov(Slide {
-                surface,
-                alpha,
-                beta,
-                alpha_side,
-            }) => {
-                let mut known = known;
-                let mut moved = false;
-                for _ in 0..2 {
-                    let (hv, point) = match known.take() {
-                        Some((hv, p)) => (hv, Some(p)),
-                        None => (self.surface_here(surface)?, None),
-                    };
-                    if hv == 0.0 {
-                        break;
-                    }
-                    let p = match point {
-                        Some(p) => p,
-                        None => {
-                            let (t, x, p) = (self.t, self.x, &mut self.probe);
-                            filippov_eval(p, surface, alpha, beta, alpha_side, t, &x)?.1
-                        }
-                    };
-                    // dx = c (fα − fβ): its scaled norm against the threshold, squared, as
-                    // c² Σ((fα − fβ)ᵢ/scaleᵢ)² ≤ 1e-6 N, so that the divisions by the scales
-                    // run beside the one by fαn − fβn and no square root follows them (this runs
-                    // after every sliding step).
-                    let c = hv / (p.na - p.nb);
-                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-                    let mut sum = 0.0;
-                    for (d, x) in p.diff.iter().zip(self.x.iter()) {
-                        let r = d / (atol + rtol * x.abs());
-                        sum += r * r;
-                    }
-                    if c * c * sum <= 1e-6 * N as f64 {
-                        break;
-                    }
-                    self.x -= p.diff * c;
-                    moved = true;
-                }
-                Ok(moved)
-            }
-            Motion::Intersection(Intersection {
-                surfaces, count, ..
-            }) => {
-                let k = usize::from(count);
-                let mut moved = false;
-                for _ in 0..2 {
-                    let mut h = [0.0; MAX_SURFACES];
-                    for (hj, &s) in h.iter_mut().zip(&surfaces[..k]) {
-                        *hj = self.surface_here(s)?;
-                    }
-                    if h.iter().all(|&v| v == 0.0) {
-                        break;
-                    }
-                    let mut g = [State::<N>::zeros(); MAX_SURFACES];
-                    for (gj, &s) in g.iter_mut().zip(&surfaces[..k]) {
-                        *gj = gradient(&mut self.probe, s, self.t, &self.x);
-                    }
-                    let Some(dx) = onto_surfaces(&g[..k], &h) else {
-                        break;
-                    };
-                    let (atol, rtol) = (self.opt.atol, self.opt.rtol);
-                    if scaled_norm(&dx, &self.x, &self.x, atol, rtol, N) <= 1e-3 {
-                        break;
-                    }
-                    self.x += dx;
-                    moved = true;
-                }
-                Ok(moved)
-            }
-            Motion::Held(held) => self.project_held(held),
-            Motion::Constrained(Contact {
-                surface,
-                mode,
-                direction,
-                order,
-            }) => {
-                let hv = self.surface_here(surface)?;
-                self.x = onto_guard(&mut self.probe, surface, self.t, &self.x, hv);
-                if order == 2 {
-                    // Back onto `dh/dt = 0` along the impact direction: `x ← x − d r / D_d r`.
-                    let (t, x, p) = (self.t, self.x, &mut self.probe);
-                    let f = p.field(mode, t, &x)?;
-                    let r = p.rate(mode, surface, t, &x, &f)?;
-                    let c = contact_velocity(p, mode, surface, direction, 2, t, &x, &f)?;
-                    let dx = c.d * (r / c.along_d);
-                    if dx.iter().all(|v| v.is_finite()) {
-                        self.x -= dx;
-                    }
-                }
-                Ok(true)
-            }
-        }
-    }
-}
-
-/// A step of sliding on held switches: out of line, so that a model without switches (all the
-/// others) does not carry its stepper's instance inside the step loop (it cost the contact
-/// row of `sliding_ratio` 5–10 %).
-#[inline(never)]
-fn attempt_held<Md, St, const N: usize, const S: usize>(
-    stepper: &mut St,
-    probe: &mut Probe<'_, Md, N, S>,
-    held: Held<Md::Mode>,
-    (t, x, f): (f64, &State<N>, &State<N>),
-    h: f64,
-) -> Result<Attempt<N, Exits>, Fault>
-where
-    Md: Model<N, S>,
-    St: Stepper<N>,
-{
-    stepper.attempt(&mut HeldStage { probe, held }, t, x, f, h)
 }

@@ -21,7 +21,7 @@
 
 use crate::error::{Error, Fault};
 use crate::eval::{at, Probe};
-use crate::geometry::{impact_direction, rate_change, rate_derivative};
+use crate::geometry::{impact_direction, onto_guard, rate_change, rate_derivative};
 use crate::model::{Direction, Model, State};
 use crate::motion::Contact;
 use crate::motion::{Exits, Motion, MAX_SURFACES};
@@ -164,4 +164,37 @@ where
     fn degrees_of_freedom(&self) -> usize {
         N.saturating_sub(1).max(1)
     }
+}
+
+/// Puts a state in `contact` back on its guard: a Newton step along the gradient
+/// (`x ← x − h ∇h/‖∇h‖²`) and, at second order, one along the impact direction onto
+/// `dh/dt = 0` (`x ← x − d r / D_d r`). Always says the state moved.
+pub(crate) fn onto_contact<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    contact: Contact<Md::Mode>,
+    t: f64,
+    x: &mut State<N>,
+) -> Result<bool, Fault>
+where
+    Md: Model<N, S>,
+{
+    let Contact {
+        surface,
+        mode,
+        direction,
+        order,
+    } = contact;
+    let hv = probe.surface(&Motion::Constrained(contact), surface, t, x)?;
+    *x = onto_guard(probe, surface, t, x, hv);
+    if order == 2 {
+        // Back onto `dh/dt = 0` along the impact direction: `x ← x − d r / D_d r`.
+        let f = probe.field(mode, t, x)?;
+        let r = probe.rate(mode, surface, t, x, &f)?;
+        let c = contact_velocity(probe, mode, surface, direction, 2, t, x, &f)?;
+        let dx = c.d * (r / c.along_d);
+        if dx.iter().all(|v| v.is_finite()) {
+            *x -= dx;
+        }
+    }
+    Ok(true)
 }

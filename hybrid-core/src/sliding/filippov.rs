@@ -221,3 +221,61 @@ where
         N.saturating_sub(1).max(1)
     }
 }
+
+/// Projects a state sliding on `slide`'s surface back onto it, by Newton steps along
+/// `fα − fβ` (`x ← x − h (fα − fβ)/(fαn − fβn)`), and says whether it moved. A step is skipped
+/// while its correction is below a thousandth of the tolerance (the scaled norm with
+/// `(atol, rtol)`; the state then keeps its velocity, first-same-as-last); the Newton step
+/// converges quadratically, so a second one is taken only if the first leaves the correction
+/// above that threshold. `known`, when given, is the surface value and the Filippov point
+/// already evaluated at `x`.
+#[inline(always)]
+pub(crate) fn onto_slide<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    slide: Slide<Md::Mode>,
+    t: f64,
+    x: &mut State<N>,
+    (atol, rtol): (f64, f64),
+    mut known: Option<(f64, FilippovEnd<N>)>,
+) -> Result<bool, Fault>
+where
+    Md: Model<N, S>,
+{
+    let Slide {
+        surface,
+        alpha,
+        beta,
+        alpha_side,
+    } = slide;
+    let motion = Motion::Filippov(slide);
+    let mut moved = false;
+    for _ in 0..2 {
+        let (hv, point) = match known.take() {
+            Some((hv, p)) => (hv, Some(p)),
+            None => (probe.surface(&motion, surface, t, x)?, None),
+        };
+        if hv == 0.0 {
+            break;
+        }
+        let p = match point {
+            Some(p) => p,
+            None => filippov_eval(probe, surface, alpha, beta, alpha_side, t, x)?.1,
+        };
+        // dx = c (fα − fβ): its scaled norm against the threshold, squared, as
+        // c² Σ((fα − fβ)ᵢ/scaleᵢ)² ≤ 1e-6 N, so that the divisions by the scales run beside
+        // the one by fαn − fβn and no square root follows them (this runs after every sliding
+        // step).
+        let c = hv / (p.na - p.nb);
+        let mut sum = 0.0;
+        for (d, x) in p.diff.iter().zip(x.iter()) {
+            let r = d / (atol + rtol * x.abs());
+            sum += r * r;
+        }
+        if c * c * sum <= 1e-6 * N as f64 {
+            break;
+        }
+        *x -= p.diff * c;
+        moved = true;
+    }
+    Ok(moved)
+}

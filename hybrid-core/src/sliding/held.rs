@@ -41,7 +41,7 @@ use crate::error::{Error, Fault};
 use crate::eval::{all_finite, at, Probe};
 use crate::model::{Model, State};
 use crate::motion::{Exits, Held, Motion, HELD_WORDS, MAX_SURFACES};
-use crate::stepper::Rhs;
+use crate::stepper::{scaled_norm, Rhs};
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
 /// The most switches whose solutions [`decide`] enumerates (`3ᵏ` classifications).
@@ -626,6 +626,44 @@ pub(crate) fn decide(
         "the active-set search over the switches did not settle (the matrix of their gains is \
          not a P-matrix up to sign)",
     )
+}
+
+/// Projects a state sliding on the held switches back onto them by Newton steps along the
+/// gains ([`onto_held`]), and says whether it moved; skipped, and a second step not taken,
+/// while the correction is below a thousandth of the tolerance (the scaled norm with
+/// `(atol, rtol)`). Out of line, off the path of the other motions.
+#[inline(never)]
+pub(crate) fn project_held<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    t: f64,
+    x: &mut State<N>,
+    (atol, rtol): (f64, f64),
+) -> Result<bool, Fault>
+where
+    Md: Model<N, S>,
+{
+    let motion = Motion::Held(held);
+    let surfaces: Vec<usize> = held.surfaces().collect();
+    let mut moved = false;
+    for _ in 0..2 {
+        let mut h = DVector::zeros(surfaces.len());
+        for (hj, &s) in h.iter_mut().zip(&surfaces) {
+            *hj = probe.surface(&motion, s, t, x)?;
+        }
+        if h.iter().all(|&v| v == 0.0) {
+            break;
+        }
+        let Some(dx) = onto_held(probe, held, t, x, &h)? else {
+            break;
+        };
+        if !dx.iter().all(|v| v.is_finite()) || scaled_norm(&dx, x, x, atol, rtol, N) <= 1e-3 {
+            break;
+        }
+        *x += dx;
+        moved = true;
+    }
+    Ok(moved)
 }
 
 #[cfg(test)]

@@ -2,23 +2,27 @@
 //! stages a step evaluates, for Filippov sliding on one surface ([`filippov`]), on an
 //! intersection of surfaces ([`intersection`]), on the intersection of any number of switches
 //! ([`held`]), and a contact along a guard after impacts
-//! ([`constrained`]). The functions here dispatch on the [`Motion`] to those modules.
+//! ([`constrained`]). The functions here dispatch on the [`Motion`] to those modules: the
+//! velocity ([`motion_eval`]), the exit functions ([`exit_values`]) and the projection back
+//! onto the surfaces ([`project`]); the stages of a step are each module's `Rhs`, which the
+//! step loop instantiates per motion (one stepper instance per kind).
 
 pub(crate) mod constrained;
 pub(crate) mod filippov;
 pub(crate) mod held;
 pub(crate) mod intersection;
 
-use self::constrained::{contact_eval, contact_exits};
-use self::filippov::{filippov_eval, filippov_exits, FilippovEnd};
-use self::held::held_eval;
-use self::intersection::intersection_eval;
+use self::constrained::{contact_eval, contact_exits, onto_contact, ConstrainedStage};
+use self::filippov::{filippov_eval, filippov_exits, onto_slide, FilippovEnd, FilippovStage};
+use self::held::{held_eval, project_held, HeldStage};
+use self::intersection::{intersection_eval, onto_intersection, IntersectionStage};
 use crate::error::Fault;
 use crate::eval::Probe;
 use crate::geometry::rate_change;
 use crate::model::{Model, State};
-use crate::motion::{Contact, Intersection, Slide};
+use crate::motion::{Contact, Held, Intersection, Slide};
 use crate::motion::{Exits, Motion, MAX_SURFACES};
+use crate::stepper::{Attempt, Stepper};
 
 /// What the driver keeps of the last evaluation of a sliding velocity in a step, so that the
 /// exit values (and, for one surface, the projection) at the end of the step need no new one.
@@ -181,4 +185,145 @@ where
             Ok(contact_exits(direction, r))
         }
     }
+}
+
+/// Projects a state of `motion` at time `t` back onto the surfaces it moves on, and says
+/// whether it moved: Filippov sliding by Newton along `fα − fβ` ([`onto_slide`], with
+/// `known`, the surface value and Filippov point already evaluated at `x`, when given), an
+/// intersection by the orthogonal Newton step ([`onto_intersection`]), held switches along
+/// their gains ([`project_held`]), a contact onto its guard ([`onto_contact`]). `scale` is
+/// `(atol, rtol)`, the tolerance against which a correction is too small to take.
+#[inline(always)]
+pub(crate) fn project<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    motion: Motion<Md::Mode>,
+    t: f64,
+    x: &mut State<N>,
+    scale: (f64, f64),
+    known: Option<(f64, FilippovEnd<N>)>,
+) -> Result<bool, Fault>
+where
+    Md: Model<N, S>,
+{
+    match motion {
+        Motion::Mode(_) => Ok(false),
+        Motion::Filippov(slide) => onto_slide(probe, slide, t, x, scale, known),
+        Motion::Intersection(on) => onto_intersection(probe, on, t, x, scale),
+        Motion::Held(held) => project_held(probe, held, t, x, scale),
+        Motion::Constrained(contact) => onto_contact(probe, contact, t, x),
+    }
+}
+
+/// What a step's attempt returns: the end state, the last stage's velocity (the end point's,
+/// for Dormand–Prince and RK4) with what the end of the step needs of a sliding motion, and
+/// the error estimate.
+pub(crate) type Attempted<const N: usize> =
+    (State<N>, Option<(State<N>, Option<StageEnd<N>>)>, f64);
+
+/// A step of `motion` from `(t, x)`, velocity `f` there, of size `h`. One stepper instance per
+/// kind of motion, so that each stage runs the motion's own code (inlined into the stepper)
+/// without dispatching on the motion at every stage.
+#[inline(always)]
+pub(crate) fn attempt<Md, St, const N: usize, const S: usize>(
+    stepper: &mut St,
+    probe: &mut Probe<'_, Md, N, S>,
+    motion: Motion<Md::Mode>,
+    (t, x, f): (f64, &State<N>, &State<N>),
+    h: f64,
+) -> Result<Attempted<N>, Fault>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    let model = probe.model;
+    Ok(match motion {
+        Motion::Mode(m) => {
+            let mut stage = |tt, xx: &State<N>| probe.field(m, tt, xx);
+            let a = stepper.attempt(&mut stage, t, x, f, h)?;
+            (a.x, a.f.map(|(f, ())| (f, None)), a.error)
+        }
+        Motion::Filippov(Slide {
+            surface,
+            alpha,
+            beta,
+            alpha_side,
+        }) => {
+            let mut stage = FilippovStage {
+                surface,
+                alpha,
+                beta,
+                alpha_side,
+                probe,
+            };
+            let a = stepper.attempt(&mut stage, t, x, f, h)?;
+            let end = match a.f {
+                Some((f, p)) => {
+                    if let Some(e) = p.na_error(model, surface, &motion, t + h, &a.x) {
+                        return Err(Fault::from(e));
+                    }
+                    Some((f, Some(StageEnd::Filippov(p))))
+                }
+                None => None,
+            };
+            (a.x, end, a.error)
+        }
+        Motion::Intersection(Intersection {
+            surfaces,
+            count,
+            modes,
+            branch,
+            ..
+        }) => {
+            let mut stage = IntersectionStage {
+                surfaces,
+                count,
+                modes,
+                branch: u8::from(branch),
+                probe,
+            };
+            let a = stepper.attempt(&mut stage, t, x, f, h)?;
+            let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
+            (a.x, end, a.error)
+        }
+        Motion::Held(held) => {
+            let a = attempt_held(stepper, probe, held, (t, x, f), h)?;
+            let end = a.f.map(|(f, e)| (f, Some(StageEnd::Held(e))));
+            (a.x, end, a.error)
+        }
+        Motion::Constrained(Contact {
+            surface,
+            mode,
+            direction,
+            order,
+        }) => {
+            let mut stage = ConstrainedStage {
+                probe,
+                surface,
+                mode,
+                direction,
+                order,
+            };
+            let a = stepper.attempt(&mut stage, t, x, f, h)?;
+            let end = a.f.map(|(f, e)| (f, Some(StageEnd::Contact(e))));
+            (a.x, end, a.error)
+        }
+    })
+}
+
+/// A step of sliding on held switches: out of line, so that a model without switches (all the
+/// others) does not carry its stepper's instance inside the step loop (it cost the contact
+/// row of `sliding_ratio` 5–10 %).
+#[inline(never)]
+fn attempt_held<Md, St, const N: usize, const S: usize>(
+    stepper: &mut St,
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    (t, x, f): (f64, &State<N>, &State<N>),
+    h: f64,
+) -> Result<Attempt<N, Exits>, Fault>
+where
+    Md: Model<N, S>,
+    St: Stepper<N>,
+{
+    stepper.attempt(&mut HeldStage { probe, held }, t, x, f, h)
 }
