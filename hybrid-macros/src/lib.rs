@@ -3,12 +3,13 @@
 //! a statically dispatched implementation of `hybrid::Model`. See the `hybrid` crate docs for
 //! the language; use it through `hybrid::model!`.
 //!
-//! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`, with `rate` for the
-//! exact rates of the surfaces, `rate_derivative` for the derivatives of those rates on the
-//! guards of jumps, and `simplify` for the symbolic difference of two fields), each in its own
-//! module, the fallback of a model with errors in `fallback`, and the crate's path in the
-//! generated code in `paths`; `expand_model` runs it on a `proc_macro2::TokenStream`, so it is testable outside
-//! the compiler.
+//! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`), each in its own
+//! module; the symbolic work of the expansion (the exact rates of the surfaces, the symbolic
+//! difference of two fields and its polynomial form) is done on one expression IR in
+//! `symbolic`, the derivatives of the rates on the guards of jumps in `rate_derivative`, the
+//! `sign(s)` switches are found in `switches`, the fallback of a model with errors is in
+//! `fallback`, and the crate's path in the generated code in `paths`. `expand_model` runs the
+//! pipeline on a `proc_macro2::TokenStream`, so it is testable outside the compiler.
 
 mod ast;
 mod check;
@@ -16,10 +17,9 @@ mod expand;
 mod fallback;
 mod parse;
 mod paths;
-mod rate;
 mod rate_derivative;
-mod simplify;
 mod switches;
+mod symbolic;
 
 use proc_macro2::TokenStream;
 

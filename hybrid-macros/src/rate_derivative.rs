@@ -6,7 +6,7 @@
 //!
 //! the rate along a mode's own field (`hybrid::Model::rate_derivative`; along the flow it is
 //! `d²h/dt²`). It is forward-mode symbolic differentiation of a straight-line program: the
-//! mode's body (each `let` and each field component followed by its derivative, [`crate::rate`])
+//! mode's body (each `let` and each field component followed by its derivative, [`crate::symbolic::rate`])
 //! and then the surface's rate, whose field components are locals with known derivatives.
 //!
 //! The mode's body runs in a block of its own, so that its `let`s cannot shadow the states
@@ -19,7 +19,7 @@
 use crate::ast::{BodyItem, ModelDef};
 use crate::check::{Checked, CheckedMode};
 use crate::expand::binding;
-use crate::rate::{derivative, Deriv, Names};
+use crate::symbolic::rate::{derivative_of, Deriv, Names};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned;
@@ -75,7 +75,7 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
                 // The derivative first: its tokens name what the right-hand side names, before
                 // the binding shadows it (`let v = v * v;`).
                 let (name, real) = bound_name(&b.pat)?;
-                let d = derivative(&b.expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
+                let d = derivative_of(&b.expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
                 let d = bind_derivative(format_ident!("__hybrid_dl{}", k), d, &mut stmts);
                 stmts.push(binding(b));
                 locals.push((name.clone(), d));
@@ -84,7 +84,7 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
                 let i = *components.next()?;
                 let f = format_ident!("__hybrid_f{}", i);
                 stmts.push(quote_spanned! {expr.span()=> let #f: f64 = #expr; });
-                let d = derivative(expr, &names);
+                let d = derivative_of(expr, &names);
                 field_derivs[i] = bind_derivative(format_ident!("__hybrid_df{}", i), d, &mut stmts);
             }
             BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
@@ -107,7 +107,7 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
         .into_iter()
         .filter_map(|s| {
             let rate_names = Names::of_surface(&states, &params, &along_f, Some(quote! { 1.0 }));
-            let rate = match derivative(&def.surfaces[s].expr, &rate_names)? {
+            let rate = match derivative_of(&def.surfaces[s].expr, &rate_names)? {
                 Deriv::Zero => return Some(quote! { #s => ::core::option::Option::Some(0.0), }),
                 Deriv::Expr(r) => syn::parse2::<Expr>(r).ok()?,
             };
@@ -118,7 +118,7 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
                 time: time.clone(),
                 locals: &field_locals,
             };
-            let d = match derivative(&rate, &names)? {
+            let d = match derivative_of(&rate, &names)? {
                 Deriv::Zero => quote! { 0.0 },
                 Deriv::Expr(d) => d,
             };

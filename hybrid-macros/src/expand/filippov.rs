@@ -7,8 +7,9 @@ use super::regions::neighbours;
 use super::{binding, bindings, mode_enum};
 use crate::ast::*;
 use crate::check::{Checked, CheckedMode};
-use crate::rate::{along_f, derivative, Deriv, Names};
-use crate::simplify;
+use crate::symbolic::polynomial;
+use crate::symbolic::rate::{along_f, derivative, derivative_of, Deriv, Names};
+use crate::symbolic::terms;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned, ToTokens};
 use syn::spanned::Spanned;
@@ -42,7 +43,7 @@ const MAX_VELOCITY_DIVISIONS: usize = 2;
 /// fields can be subtracted symbolically: both modes bind the same `let`s (token for token)
 /// before their derivatives, so every name means the same in both, and the macro has the
 /// surface's exact rate `rate` (in `__f`). Then `fα − fβ` is the difference of the terms
-/// ([`crate::simplify`]) and α's field is never evaluated:
+/// ([`crate::symbolic::terms`]) and α's field is never evaluated:
 ///
 /// `v = fβ + (fα − fβ) · q · fβn`, `q = 1/(−dn)`, `dn = fαn − fβn = ∇h · (fα − fβ)`
 ///
@@ -51,7 +52,7 @@ const MAX_VELOCITY_DIVISIONS: usize = 2;
 /// inverted quotient — so `q` does not wait for `fβn`. Where `fβn` is cheap, a component is
 /// `fβ_k + (fα − fβ)_k fβn / (−dn)` instead, one division that waits for nothing the reduced
 /// field would not (see the body), and where `v_k (−dn)` expands to one product
-/// ([`simplify::cross`]) the component is that product over `−dn`. Along a unit normal `±e_k`
+/// ([`polynomial::cross`]) the component is that product over `−dn`. Along a unit normal `±e_k`
 /// the component `v_k` is `∓∂h/∂t` exactly.
 fn velocity_arm(
     def: &ModelDef,
@@ -71,12 +72,7 @@ fn velocity_arm(
     let diffs: Vec<_> = exprs_a
         .iter()
         .zip(&exprs_b)
-        .map(|(ea, eb)| {
-            simplify::fold_literals(simplify::difference(
-                simplify::terms(ea),
-                simplify::terms(eb),
-            ))
-        })
+        .map(|(ea, eb)| terms::fold_literals(terms::difference(terms::terms(ea), terms::terms(eb))))
         .collect();
     let lets = lets_b.iter().map(|l| binding(l));
     let fb: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_d{}", k)).collect();
@@ -85,12 +81,12 @@ fn velocity_arm(
         .zip(&fb)
         .map(|(e, d)| quote_spanned! {e.span()=> let #d: f64 = #e; });
     let dv: Vec<Ident> = (0..n).map(|k| format_ident!("__hybrid_e{}", k)).collect();
-    let dv_exprs = diffs.iter().map(|d| simplify::sum(d));
+    let dv_exprs = diffs.iter().map(|d| terms::sum(d));
     let fixed_time = Names::of_surface(names.states, names.params, &along_f, None);
     let h = &def.surfaces[s].expr;
-    let normal = simplify::unit_normal(h, &fixed_time);
+    let normal = terms::unit_normal(h, &fixed_time);
     // How `(fα − fβ)_k fβn / (−dn)` is computed, for the latency of the stage (every stage
-    // waits for it): with `1/(−dn) = num/den` ([`simplify::negated_quotient`]), one division
+    // waits for it): with `1/(−dn) = num/den` ([`terms::negated_quotient`]), one division
     // per component, `(fα − fβ)_k fβn num / den`, when `fβn` holds no division of its own (so
     // the numerator is ready about when `den` is) and few components need it (divisions
     // pipeline poorly); otherwise `q = num/den` once, beside `fβn`, and `(fα − fβ)_k q fβn` in
@@ -99,7 +95,7 @@ fn velocity_arm(
     let constant = diffs
         .iter()
         .flatten()
-        .all(|t| matches!(derivative(t.source, &fixed_time), Some(Deriv::Zero)));
+        .all(|t| matches!(derivative(&t.node, &fixed_time), Some(Deriv::Zero)));
     let nb_divides = match normal {
         Some((k, _)) => exprs_b[k]
             .to_token_stream()
@@ -118,8 +114,7 @@ fn velocity_arm(
     // `let`s), the rates outside their scope (a `let` may shadow a state or parameter).
     let (dn, num, den) = match normal {
         Some((k, positive)) => {
-            let (num, den) =
-                simplify::negated_quotient(simplify::signed(diffs[k].clone(), !positive));
+            let (num, den) = terms::negated_quotient(terms::signed(diffs[k].clone(), !positive));
             let dn = if positive {
                 quote! { __hybrid_diff[#k] }
             } else {
@@ -128,7 +123,7 @@ fn velocity_arm(
             (dn, num, den)
         }
         None => {
-            let d = match derivative(h, &fixed_time)? {
+            let d = match derivative_of(h, &fixed_time)? {
                 Deriv::Zero => quote! { 0.0 },
                 Deriv::Expr(d) => d,
             };
@@ -141,7 +136,7 @@ fn velocity_arm(
     };
     // Where the denominator is a plain sum and `h` does not move with time, components whose
     // numerator collapses to one product are that product over `−dn` ([`cross_numerator`]).
-    let steady = simplify::unit_normal(h, names).is_some();
+    let steady = terms::unit_normal(h, names).is_some();
     let cross: Vec<Option<TokenStream>> = (0..n)
         .map(|k| match normal {
             Some((j, positive))
@@ -196,7 +191,7 @@ fn velocity_arm(
             let c = format_ident!("__hybrid_c{}", k);
             quote! { #c / __hybrid_den }
         }
-        _ if simplify::is_zero_literal(exprs_b[k]) => scaled(k),
+        _ if terms::is_zero_literal(exprs_b[k]) => scaled(k),
         _ => {
             let scaled = scaled(k);
             quote! { __hybrid_fb[#k] + #scaled }
@@ -237,22 +232,22 @@ fn velocity_arm(
 /// The numerator of component `k` of the sliding velocity along the unit normal `±e_j`
 /// (`(j, positive)`) of a surface that does not move with time, when it is one product:
 /// `fβ_k (−dn) + (fα − fβ)_k fβn` (Filippov's `v_k` times `−dn`, the determinant
-/// `fα_k fβn − fβ_k fαn`) expanded as a polynomial ([`simplify::cross`]), with `fβn = ±fβ_j` and
+/// `fα_k fβn − fβ_k fαn`) expanded as a polynomial ([`polynomial::cross`]), with `fβn = ±fβ_j` and
 /// `−dn = ∓(fα − fβ)_j`. Then `v_k` is one division, as in a hand-reduced field (for constant
 /// fields, `2/(2 − x₁)`); `0.0` when the numerator cancels altogether; `None` otherwise.
 fn cross_numerator(
     exprs_b: &[&syn::Expr],
-    diffs: &[Vec<simplify::Term>],
+    diffs: &[Vec<terms::Term>],
     k: usize,
     (j, positive): (usize, bool),
 ) -> Option<TokenStream> {
-    let fb_k = simplify::polynomial(&simplify::terms(exprs_b[k]))?;
-    let minus_dn = simplify::polynomial(&simplify::signed(diffs[j].clone(), positive))?;
-    let d_k = simplify::polynomial(&diffs[k])?;
-    let nb = simplify::polynomial(&simplify::signed(simplify::terms(exprs_b[j]), !positive))?;
-    match simplify::cross(&fb_k, &minus_dn, &d_k, &nb).as_slice() {
+    let fb_k = polynomial::polynomial(&terms::terms(exprs_b[k]))?;
+    let minus_dn = polynomial::polynomial(&terms::signed(diffs[j].clone(), positive))?;
+    let d_k = polynomial::polynomial(&diffs[k])?;
+    let nb = polynomial::polynomial(&terms::signed(terms::terms(exprs_b[j]), !positive))?;
+    match polynomial::cross(&fb_k, &minus_dn, &d_k, &nb).as_slice() {
         [] => Some(quote! { 0.0 }),
-        [m] => simplify::monomial_tokens(m),
+        [m] => polynomial::monomial_tokens(m),
         _ => None,
     }
 }

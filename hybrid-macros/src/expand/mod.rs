@@ -18,8 +18,8 @@ use self::filippov::filippov_fn;
 use self::regions::region_fns;
 use crate::ast::*;
 use crate::check::Checked;
-use crate::rate::{along_f, derivative, Deriv, Names};
 use crate::rate_derivative::rate_derivative_fn;
+use crate::symbolic::rate::{along_f, derivative_of, Deriv, Names};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned;
@@ -178,7 +178,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
         .surfaces
         .iter()
         .map(|s| {
-            derivative(&s.expr, &names).map(|d| match d {
+            derivative_of(&s.expr, &names).map(|d| match d {
                 Deriv::Zero => quote! { 0.0 },
                 Deriv::Expr(d) => d,
             })

@@ -8,9 +8,10 @@
 //! Anything else (a call of a user function, a block, a `let`) makes the surface fall back to
 //! the engine's central difference.
 
+use super::{Kind, Node, Op};
 use proc_macro2::TokenStream;
 use quote::quote;
-use syn::{BinOp, Expr, ExprBinary, ExprMethodCall, Ident, Lit, Member, UnOp};
+use syn::{Expr, Ident};
 
 /// A derivative, with the common cases kept symbolic so the generated code stays small.
 #[derive(Clone)]
@@ -64,19 +65,21 @@ fn tokens(d: Deriv) -> TokenStream {
     }
 }
 
-fn is_constant(e: &Expr, names: &Names) -> bool {
+fn is_constant(e: &Node, names: &Names) -> bool {
     matches!(derivative(e, names), Some(Deriv::Zero))
 }
 
+/// `D e` of an expression ([`derivative`] of its [`Node`]).
+pub fn derivative_of(e: &Expr, names: &Names) -> Option<Deriv> {
+    derivative(&Node::new(e), names)
+}
+
 /// `D e`, or `None` when `e` is outside the supported forms.
-pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
-    Some(match e {
-        Expr::Lit(l) => match &l.lit {
-            Lit::Int(_) | Lit::Float(_) => Deriv::Zero,
-            _ => return None,
-        },
-        Expr::Path(p) if p.qself.is_none() => {
-            let ident = p.path.get_ident()?;
+pub fn derivative(e: &Node, names: &Names) -> Option<Deriv> {
+    Some(match &e.kind {
+        Kind::Float(_) | Kind::Int(_) => Deriv::Zero,
+        Kind::Name(ident) => {
+            let ident = *ident;
             if let Some((_, d)) = names.locals.iter().rev().find(|(name, _)| name == ident) {
                 d.clone()?
             } else if let Some(i) = names.states.iter().position(|s| *s == ident) {
@@ -93,42 +96,30 @@ pub fn derivative(e: &Expr, names: &Names) -> Option<Deriv> {
                 return None;
             }
         }
-        Expr::Paren(p) => derivative(&p.expr, names)?,
-        Expr::Group(g) => derivative(&g.expr, names)?,
-        Expr::Unary(u) => match u.op {
-            UnOp::Neg(_) => match derivative(&u.expr, names)? {
-                Deriv::Zero => Deriv::Zero,
-                Deriv::Expr(d) => Deriv::Expr(quote! { (-(#d)) }),
-            },
-            _ => return None,
+        Kind::Paren(inner) | Kind::Group(inner) => derivative(inner, names)?,
+        Kind::Neg(inner) => match derivative(inner, names)? {
+            Deriv::Zero => Deriv::Zero,
+            Deriv::Expr(d) => Deriv::Expr(quote! { (-(#d)) }),
         },
-        Expr::Binary(b) => binary(b, names)?,
+        Kind::Binary(op, l, r) => binary(*op, l, r, names)?,
         // `(n) as f64` of a constant (the factor of `powi`'s derivative).
-        Expr::Cast(c) if is_constant(&c.expr, names) => Deriv::Zero,
-        Expr::MethodCall(m) => method(m, None, names)?,
-        Expr::Field(f) => {
-            // `a.sin_cos().0` and `.1`.
-            let Expr::MethodCall(m) = &*f.base else {
-                return None;
-            };
-            let Member::Unnamed(index) = &f.member else {
-                return None;
-            };
-            if m.method != "sin_cos" || !m.args.is_empty() {
-                return None;
-            }
-            method(m, Some(index.index), names)?
-        }
-        _ => return None,
+        Kind::Cast(inner) if is_constant(inner, names) => Deriv::Zero,
+        Kind::Method {
+            method,
+            receiver,
+            args,
+            part,
+        } => self::method(method, receiver, args, *part, names)?,
+        Kind::Cast(_) | Kind::Opaque => return None,
     })
 }
 
-fn binary(b: &ExprBinary, names: &Names) -> Option<Deriv> {
-    let (l, r) = (&b.left, &b.right);
+fn binary(op: Op, l: &Node, r: &Node, names: &Names) -> Option<Deriv> {
     let (dl, dr) = (derivative(l, names)?, derivative(r, names)?);
-    Some(match b.op {
-        BinOp::Add(_) | BinOp::Sub(_) => {
-            let minus = matches!(b.op, BinOp::Sub(_));
+    let (l, r) = (l.source, r.source);
+    Some(match op {
+        Op::Add | Op::Sub => {
+            let minus = op == Op::Sub;
             match (dl, dr) {
                 (Deriv::Zero, Deriv::Zero) => Deriv::Zero,
                 (d, Deriv::Zero) => d,
@@ -138,13 +129,13 @@ fn binary(b: &ExprBinary, names: &Names) -> Option<Deriv> {
                 (Deriv::Expr(a), Deriv::Expr(c)) => Deriv::Expr(quote! { (#a + #c) }),
             }
         }
-        BinOp::Mul(_) => match (dl, dr) {
+        Op::Mul => match (dl, dr) {
             (Deriv::Zero, Deriv::Zero) => Deriv::Zero,
             (Deriv::Expr(a), Deriv::Zero) => Deriv::Expr(quote! { (#a * (#r)) }),
             (Deriv::Zero, Deriv::Expr(c)) => Deriv::Expr(quote! { ((#l) * #c) }),
             (Deriv::Expr(a), Deriv::Expr(c)) => Deriv::Expr(quote! { (#a * (#r) + (#l) * #c) }),
         },
-        BinOp::Div(_) => match (dl, dr) {
+        Op::Div => match (dl, dr) {
             (Deriv::Zero, Deriv::Zero) => Deriv::Zero,
             (Deriv::Expr(a), Deriv::Zero) => Deriv::Expr(quote! { (#a / (#r)) }),
             (dl, Deriv::Expr(c)) => {
@@ -152,30 +143,34 @@ fn binary(b: &ExprBinary, names: &Names) -> Option<Deriv> {
                 Deriv::Expr(quote! { ((#a * (#r) - (#l) * #c) / ((#r) * (#r))) })
             }
         },
-        _ => return None,
     })
 }
 
-/// `D recv.method(args)`; `part` selects `.0`/`.1` of `sin_cos`.
-fn method(m: &ExprMethodCall, part: Option<u32>, names: &Names) -> Option<Deriv> {
-    let a = &m.receiver;
-    let da = match derivative(a, names)? {
+/// `D receiver.method(args)`; `part` selects `.0`/`.1` of `sin_cos`.
+fn method(
+    method: &Ident,
+    receiver: &Node,
+    args: &[Node],
+    part: Option<u32>,
+    names: &Names,
+) -> Option<Deriv> {
+    let a = receiver.source;
+    let da = match derivative(receiver, names)? {
         Deriv::Zero => {
             // A constant receiver: constant result if the arguments are constant too.
-            return m
-                .args
+            return args
                 .iter()
                 .all(|x| is_constant(x, names))
                 .then_some(Deriv::Zero);
         }
         Deriv::Expr(d) => d,
     };
-    let name = m.method.to_string();
-    if name == "signum" && m.args.is_empty() && part.is_none() {
+    let name = method.to_string();
+    if name == "signum" && args.is_empty() && part.is_none() {
         // Piecewise constant: zero wherever it is differentiable (`abs`'s derivative).
         return Some(Deriv::Zero);
     }
-    let outer = match (name.as_str(), m.args.len(), part) {
+    let outer = match (name.as_str(), args.len(), part) {
         ("sin", 0, None) => quote! { (#a).cos() },
         ("cos", 0, None) => quote! { (-(#a).sin()) },
         ("tan", 0, None) => quote! { (1.0 / ((#a).cos() * (#a).cos())) },
@@ -186,17 +181,17 @@ fn method(m: &ExprMethodCall, part: Option<u32>, names: &Names) -> Option<Deriv>
         ("sin_cos", 0, Some(0)) => quote! { (#a).sin_cos().1 },
         ("sin_cos", 0, Some(1)) => quote! { (-(#a).sin_cos().0) },
         ("powi", 1, None) => {
-            let n = &m.args[0];
-            if !is_constant(n, names) {
+            if !is_constant(&args[0], names) {
                 return None;
             }
+            let n = args[0].source;
             quote! { (((#n) as f64) * (#a).powi((#n) - 1)) }
         }
         ("powf", 1, None) => {
-            let c = &m.args[0];
-            if !is_constant(c, names) {
+            if !is_constant(&args[0], names) {
                 return None;
             }
+            let c = args[0].source;
             quote! { ((#c) * (#a).powf((#c) - 1.0)) }
         }
         _ => return None,
@@ -211,7 +206,7 @@ mod tests {
     //! point, and `D h` must match the central difference of `h` along the direction.
     use super::*;
     use std::collections::HashMap;
-    use syn::parse_quote;
+    use syn::{parse_quote, BinOp, Lit, Member};
 
     /// The value of `e` with the names bound in `env` (`__f[i]` as `__f{i}`).
     fn eval(e: &Expr, env: &HashMap<String, f64>) -> f64 {
@@ -286,7 +281,7 @@ mod tests {
         let params = [&p];
         let along = along_f;
         let names = Names::of_surface(&states, &params, &along, Some(quote!(1.0)));
-        let d = match derivative(&h, &names).expect("supported") {
+        let d = match derivative_of(&h, &names).expect("supported") {
             Deriv::Zero => quote!(0.0),
             Deriv::Expr(t) => t,
         };
@@ -335,14 +330,14 @@ mod tests {
         let along = along_f;
         let flow = Names::of_surface(&states, &params, &along, Some(quote!(1.0)));
         let frozen = Names::of_surface(&states, &params, &along, None);
-        let is_zero = |e: Expr, n: &Names| matches!(derivative(&e, n), Some(Deriv::Zero));
+        let is_zero = |e: Expr, n: &Names| matches!(derivative_of(&e, n), Some(Deriv::Zero));
         assert!(is_zero(parse_quote!(p * 2.0 + p.sin()), &flow));
         // With the time held, `t` is a constant.
         assert!(is_zero(parse_quote!(t * p), &frozen));
         assert!(!is_zero(parse_quote!(t * p), &flow));
         // A user function, an unknown name, a non-constant exponent: no symbolic rate.
-        assert!(derivative(&parse_quote!(f(x)), &flow).is_none());
-        assert!(derivative(&parse_quote!(x + q), &flow).is_none());
-        assert!(derivative(&parse_quote!(x.powi(x as i32)), &flow).is_none());
+        assert!(derivative_of(&parse_quote!(f(x)), &flow).is_none());
+        assert!(derivative_of(&parse_quote!(x + q), &flow).is_none());
+        assert!(derivative_of(&parse_quote!(x.powi(x as i32)), &flow).is_none());
     }
 }
