@@ -1,7 +1,7 @@
 //! Guarded jumps: the reset, the side the state lands on, a jump that keeps sliding, and a
 //! chain of jumps at one instant.
 
-use super::settle::on_surface;
+use super::regions::on_surface;
 use super::Engine;
 use crate::error::{Error, Fault, SurfaceRef};
 use crate::eval::at;

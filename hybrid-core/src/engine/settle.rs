@@ -2,24 +2,14 @@
 //! motion the fields there give.
 
 use super::log::CHAIN_WINDOW;
+use super::regions::on_surface;
 use super::Engine;
 use crate::error::Fault;
-use crate::geometry::{rate_change, rate_estimate};
-use crate::model::{Direction, Model, State, Watch};
+use crate::model::{Model, State, Watch};
 use crate::options::SlidingMethod;
 use crate::sliding::motion_velocity;
 use crate::stepper::Stepper;
 use crate::trajectory::Termination;
-
-/// Whether a state `x` where a switching function has the value `h` and the rate `r` is on its
-/// surface (in its zero band), for deciding whether a crossing happens at once: `h` reaches
-/// zero within four event tolerances `τ` at that rate, or is rounding of the state's size,
-/// `|h| ≤ 4 |r| τ + 64 ε (1 + ‖x‖∞)`. A state near the surface whose field approaches it
-/// slowly (`x' = −x` from `x = 10⁻¹²`) is not on it: it reaches it later, if ever, and the
-/// integration finds that crossing.
-pub(super) fn on_surface<const N: usize>(h: f64, r: f64, tau: f64, x: &State<N>) -> bool {
-    h.abs() <= 4.0 * r.abs() * tau + 64.0 * f64::EPSILON * (1.0 + x.amax())
-}
 
 impl<'a, Md, St, const N: usize, const S: usize> Engine<'a, Md, St, N, S>
 where
@@ -143,38 +133,5 @@ where
             };
         }
         Ok(())
-    }
-
-    /// How the field of `mode` moves `h_i` at the current point: the direction and the order of
-    /// contact — 1 when the rate `dh/dt` is nonzero beyond its error estimate (see
-    /// [`rate_estimate`]) and beyond what it changes by over the event tolerance `τ` along the
-    /// flow (`|r| > |r(t + τ) − r(t)|`: otherwise the rate vanishes within the tolerance to
-    /// which events are located, as it does at a located tangential exit from sliding, where
-    /// its sign is rounding); 2 when the rate vanishes so and the curvature `d²h/dt²` does not
-    /// (`|d²h/dt²| > 1e-6 (1 + ‖f‖∞)²`, above the accuracy of its difference) — or
-    /// `None` when the field is flat to second order.
-    pub(super) fn contact(
-        &mut self,
-        mode: Md::Mode,
-        i: usize,
-    ) -> Result<Option<(Direction, u8)>, Fault> {
-        let f = self.probe.field(mode, self.t, &self.x)?;
-        let (r, err) = rate_estimate(&mut self.probe, i, self.t, &self.x, &f);
-        if r.abs() > 4.0 * err {
-            let tau = self.tol.tangency(self.t);
-            let (t1, x1) = (self.t + tau, self.x + f * tau);
-            let f1 = self.probe.field(mode, t1, &x1)?;
-            let r0 = self.probe.rate(mode, i, self.t, &self.x, &f)?;
-            let r1 = self.probe.rate(mode, i, t1, &x1, &f1)?;
-            if r.abs() > (r1 - r0).abs() {
-                return Ok(Direction::of_rate(r).map(|d| (d, 1)));
-            }
-        }
-        let c = rate_change(&mut self.probe, mode, i, self.t, &self.x, &f)?;
-        if c.abs() <= 1e-6 * (1.0 + f.amax()).powi(2) {
-            Ok(None)
-        } else {
-            Ok(Direction::of_rate(c).map(|d| (d, 2)))
-        }
     }
 }

@@ -5,7 +5,7 @@ use super::Engine;
 use crate::error::{Error, Fault, SurfaceRef};
 use crate::event::EventKind;
 use crate::geometry::probe_step;
-use crate::model::{Direction, Model, Transition, Watch};
+use crate::model::{Direction, Model, Watch};
 use crate::motion::{corner_side, corner_with, corner_without, Motion, CORNERS, MAX_SURFACES};
 use crate::motion::{Contact, Intersection, Side, Slide};
 use crate::options::SlidingMethod;
@@ -457,37 +457,6 @@ where
         let _ = self.project(None)?;
         self.log(j, EventKind::SlidingStart, before)?;
         Ok(true)
-    }
-
-    /// The side of watched surface `i` (value `hv`) for mode `m` whose field is tangent to it
-    /// at the current point: the side before a crossing it watches for; watched both ways (a
-    /// region surface), the mode's own where its transitions tell it (the sign of `h` on the
-    /// surface is rounding, and a tangent field does not move the state off), else the sign
-    /// of `h`, else the side recorded.
-    pub(super) fn tangent_side(&self, m: Md::Mode, i: usize, watch: Watch, hv: f64) -> i8 {
-        match watch {
-            Watch::Rising => -1,
-            Watch::Falling => 1,
-            _ => match self.side_of_mode(m, i) {
-                Some(side) => side,
-                None if hv < 0.0 => -1,
-                None if hv == 0.0 && self.sides[i] != 0 => self.sides[i],
-                None => 1,
-            },
-        }
-    }
-
-    /// The side of surface `i` on which mode `m` lives, by its transitions at the current
-    /// point: `−1` where crossing `i` rising switches it to another mode and crossing falling
-    /// does not, `+1` the other way round, `None` otherwise.
-    pub(super) fn side_of_mode(&self, m: Md::Mode, i: usize) -> Option<i8> {
-        let (t, x) = (self.t, &self.x);
-        let switches = |d: Direction| matches!(self.probe.model.transition(m, i, d, t, x), Transition::Switch(n) if n != m);
-        match (switches(Direction::Rising), switches(Direction::Falling)) {
-            (true, false) => Some(-1),
-            (false, true) => Some(1),
-            _ => None,
-        }
     }
 
     /// Leaves the corner of `surfaces` (in index order; `modes[c]` at corner `c`, bit `j` of

@@ -166,28 +166,6 @@ where
         }
     }
 
-    /// The region mode across surface `s` from mode `m`, crossing it in direction `d`, asked at
-    /// a point just off the surfaces on `m`'s own side (back along its field by
-    /// `√ε (1 + ‖x‖∞)/(1 + ‖f‖∞)`): on a surface itself a model that finds regions by the
-    /// signs of the other surfaces could answer for either side. `None` when the crossing is
-    /// not a switch to another mode.
-    pub(super) fn mode_across(
-        &mut self,
-        m: Md::Mode,
-        s: usize,
-        d: Direction,
-    ) -> Result<Option<Md::Mode>, Fault> {
-        let (t, x) = (self.t, self.x);
-        let f = self.probe.field(m, t, &x)?;
-        let tau = f64::EPSILON.sqrt() * (1.0 + x.amax()) / (1.0 + f.amax());
-        Ok(
-            match self.probe.model.transition(m, s, d, t, &(x - f * tau)) {
-                Transition::Switch(next) if next != m => Some(next),
-                _ => None,
-            },
-        )
-    }
-
     /// Region switch from `alpha` to `beta` across surface `i`, reached moving in `d`:
     /// crossing if `beta`'s field carries on in `d`, Filippov sliding if it pushes back.
     fn region(
