@@ -20,7 +20,6 @@ pub(crate) fn rate_step<const N: usize>(x: &State<N>, f: &State<N>) -> f64 {
 /// The derivative `D_w r` of the rate `r = dh_i/dt|f_mode` along `w` (with `∂/∂t` weighted by
 /// `dt`, 1 for a flow, 0 for a direction in the state): `(r(t + τ dt, x + τ w) − r(t − τ dt,
 /// x − τ w)) / 2τ`.
-#[allow(clippy::too_many_arguments)]
 fn rate_along<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     mode: Md::Mode,
@@ -45,7 +44,6 @@ where
 /// The model's own derivative of the rate along `(dt, w)` ([`Model::rate_derivative`]),
 /// counted as one field evaluation, or `None` where it has none (or it is not finite: the
 /// difference then decides, and reports a non-finite rate itself).
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn exact_rate_derivative<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     mode: Md::Mode,
@@ -66,7 +64,6 @@ where
 /// ([`Model::rate_derivative`]), else Richardson's extrapolation of central differences of the
 /// rate, `(4 D_τ − D_{2τ})/3` (truncation `O(τ⁴)`; `τ` of [`rate_step`], taken at the field
 /// `f`).
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn rate_derivative<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     mode: Md::Mode,
@@ -126,7 +123,6 @@ where
 /// impact law acts on the states it resets whatever the approach; a probe along the flow
 /// would see no change where the contact force vanishes. `None` where the reset changes
 /// nothing that moves the constraint.
-#[allow(clippy::too_many_arguments)]
 #[inline]
 pub(crate) fn impact_direction<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,

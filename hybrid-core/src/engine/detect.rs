@@ -284,17 +284,15 @@ where
     }
 
     /// Looks for the earliest sign change of `w` in the step `[t, t+h]` after `θ₀`, given its
-    /// values `g0` at `θ₀` and `g1` at the end, the sign `side` it should have before a
+    /// values `g0` at `θ₀` (`from = (θ₀, g0)`) and `g1` at the end, the sign `side` it should have before a
     /// crossing, and a point `(θ, g)` inside the step where it is known to be past zero
     /// (`g · side ≤ 0`; found by [`Self::interior`]), if any. Returns `θ` of the first point
     /// past the crossing.
-    #[allow(clippy::too_many_arguments)]
     fn locate(
         &mut self,
         w: Watched,
         h: f64,
-        theta0: f64,
-        g0: f64,
+        (theta0, g0): (f64, f64),
         g1: f64,
         side: f64,
         inside: Option<(f64, f64)>,
@@ -562,12 +560,13 @@ where
                         if !(dip.is_some() && self.opt.locate_events) {
                             continue;
                         }
-                        let Some(theta1) = self.locate(w, h, 0.0, self.hs[i], h1[i], side, dip)?
+                        let Some(theta1) =
+                            self.locate(w, h, (0.0, self.hs[i]), h1[i], side, dip)?
                         else {
                             continue;
                         };
                         let g = self.watched_at(w, self.t, h, theta1)?;
-                        if let Some(theta) = self.locate(w, h, theta1, g, h1[i], -side, None)? {
+                        if let Some(theta) = self.locate(w, h, (theta1, g), h1[i], -side, None)? {
                             if self.earlier(theta, w, earliest, h) {
                                 earliest = Some((theta, w, dir.reverse()));
                             }
@@ -608,7 +607,9 @@ where
                         Some(bracket.right)
                     }
                 }
-                (true, ..) if past || dip.is_some() => self.locate(w, h, 0.0, g0, g1, side, dip)?,
+                (true, ..) if past || dip.is_some() => {
+                    self.locate(w, h, (0.0, g0), g1, side, dip)?
+                }
                 (true, ..) => None,
             };
             if let Some(theta) = theta {

@@ -336,7 +336,14 @@ where
         };
         let point = corner_point(&mut self.probe, &joined[..=k], &modes[..2 << k], t, &x)?;
         if let Some(branch) = point.inside() {
-            return self.slide_on(joined, k + 1, modes, entered, branch, j, d);
+            let on = Intersection {
+                surfaces: joined,
+                count: (k + 1) as u8,
+                modes,
+                entered: entered as u8,
+                branch: branch == 1,
+            };
+            return self.slide_on(on, j, d);
         }
         // The state may have reached a third surface at the same instant (within
         // `surface_tol`: a spiral into a triple corner ends so): the intersection of all three
@@ -349,7 +356,14 @@ where
                     let point = corner_point(&mut self.probe, &triple, &corners, t, &x)?;
                     if let Some(branch) = point.inside() {
                         self.sides[m] = dm.sign() as i8;
-                        return self.slide_on(triple, k + 2, corners, at, branch, j, d);
+                        let on = Intersection {
+                            surfaces: triple,
+                            count: (k + 2) as u8,
+                            modes: corners,
+                            entered: at as u8,
+                            branch: branch == 1,
+                        };
+                        return self.slide_on(on, j, d);
                     }
                 }
             }
@@ -431,28 +445,15 @@ where
         Ok(None)
     }
 
-    /// Sliding on the intersection of the first `count` of `surfaces` (corner modes `modes`,
-    /// entered at corner `entered`, weights on `branch`) begins, reached by crossing `j` in
-    /// `d`.
-    #[allow(clippy::too_many_arguments)]
+    /// Sliding on the intersection `on` begins, reached by crossing `j` in `d`.
     fn slide_on(
         &mut self,
-        surfaces: [usize; MAX_SURFACES],
-        count: usize,
-        modes: [Md::Mode; CORNERS],
-        entered: usize,
-        branch: u8,
+        on: Intersection<Md::Mode>,
         j: usize,
         d: Direction,
     ) -> Result<bool, Fault> {
         let before = self.motion;
-        self.motion = Motion::Intersection(Intersection {
-            surfaces,
-            count: count as u8,
-            modes,
-            entered: entered as u8,
-            branch: branch == 1,
-        });
+        self.motion = Motion::Intersection(on);
         self.sides[j] = d.sign() as i8;
         let _ = self.project(None)?;
         self.log(j, EventKind::SlidingStart, before)?;

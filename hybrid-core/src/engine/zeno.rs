@@ -160,14 +160,15 @@ where
         tz: f64,
     ) -> Result<bool, Fault> {
         let (t, x) = (self.t, self.x);
-        let contact = Motion::Constrained(Contact {
+        let on = Contact {
             surface: i,
             mode,
             direction: d,
             order: 2,
-        });
+        };
+        let contact = Motion::Constrained(on);
         let f = self.probe.field(mode, t, &x)?;
-        let Ok(contact_point) = contact_velocity(&mut self.probe, mode, i, d, 2, t, &x, &f) else {
+        let Ok(contact_point) = contact_velocity(&mut self.probe, on, t, &x, &f) else {
             return Ok(false);
         };
         let v = contact_point.v;

@@ -40,15 +40,11 @@ pub(crate) struct ContactPoint<const N: usize> {
     pub push: f64,
 }
 
-/// The contact velocity `v = f + μ d` of a constrained motion of contact order `order` on
-/// guard `surface` (module docs), `f` the field of `mode` at `(t, x)` ([`ContactPoint`]).
-#[allow(clippy::too_many_arguments)]
+/// The contact velocity `v = f + μ d` of `contact` (module docs), `f` the field of its mode at
+/// `(t, x)` ([`ContactPoint`]).
 pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    mode: Md::Mode,
-    surface: usize,
-    direction: Direction,
-    order: u8,
+    contact: Contact<Md::Mode>,
     t: f64,
     x: &State<N>,
     f: &State<N>,
@@ -56,6 +52,12 @@ pub(crate) fn contact_velocity<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
+    let Contact {
+        surface,
+        mode,
+        direction,
+        order,
+    } = contact;
     let model = probe.model;
     let no_direction = || no_contact_direction(model, surface, mode, direction, order, t, x);
     let d = impact_direction(probe, mode, surface, direction, order, t, (x, f))?
@@ -115,25 +117,20 @@ pub(crate) fn contact_exits(direction: Direction, push: f64) -> Exits {
     e
 }
 
-/// The velocity of the contact of `mode` on guard `surface` (watched in `direction`, `±1`;
-/// of order `order`) at `(t, x)`, with its exit values.
-#[allow(clippy::too_many_arguments)]
+/// The velocity of `contact` at `(t, x)`, with its exit values.
 #[inline]
 pub(crate) fn contact_eval<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    surface: usize,
-    mode: Md::Mode,
-    direction: Direction,
-    order: u8,
+    contact: Contact<Md::Mode>,
     t: f64,
     x: &State<N>,
 ) -> Result<(State<N>, Exits), Fault>
 where
     Md: Model<N, S>,
 {
-    let f = probe.field(mode, t, x)?;
-    let c = contact_velocity(probe, mode, surface, direction, order, t, x, &f)?;
-    Ok((c.v, contact_exits(direction, c.push)))
+    let f = probe.field(contact.mode, t, x)?;
+    let c = contact_velocity(probe, contact, t, x, &f)?;
+    Ok((c.v, contact_exits(contact.direction, c.push)))
 }
 
 /// The stages of a step sliding along a guard after a jump ([`Motion::Constrained`]).
@@ -142,10 +139,7 @@ where
     Md: Model<N, S>,
 {
     pub probe: &'a mut Probe<'m, Md, N, S>,
-    pub surface: usize,
-    pub mode: Md::Mode,
-    pub direction: Direction,
-    pub order: u8,
+    pub contact: Contact<Md::Mode>,
 }
 
 impl<Md, const N: usize, const S: usize> Rhs<N> for ConstrainedStage<'_, '_, Md, N, S>
@@ -156,8 +150,7 @@ where
     type Extra = Exits;
 
     fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Fault> {
-        let (s, m, d, o) = (self.surface, self.mode, self.direction, self.order);
-        contact_eval(self.probe, s, m, d, o, t, x)
+        contact_eval(self.probe, self.contact, t, x)
     }
 
     /// `N − 1`: the motion keeps the state on the guard.
@@ -181,8 +174,8 @@ where
     let Contact {
         surface,
         mode,
-        direction,
         order,
+        ..
     } = contact;
     let hv = probe.surface(&Motion::Constrained(contact), surface, t, x)?;
     *x = onto_guard(probe, surface, t, x, hv);
@@ -190,7 +183,7 @@ where
         // Back onto `dh/dt = 0` along the impact direction: `x ← x − d r / D_d r`.
         let f = probe.field(mode, t, x)?;
         let r = probe.rate(mode, surface, t, x, &f)?;
-        let c = contact_velocity(probe, mode, surface, direction, 2, t, x, &f)?;
+        let c = contact_velocity(probe, contact, t, x, &f)?;
         let dx = c.d * (r / c.along_d);
         if dx.iter().all(|v| v.is_finite()) {
             *x -= dx;

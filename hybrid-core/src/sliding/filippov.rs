@@ -26,20 +26,15 @@ pub(crate) struct FilippovEnd<const N: usize> {
     pub nb: f64,
 }
 
-/// The velocity `v = fβ + (fα − fβ) r` of sliding on `surface` between `alpha` and `beta` at
-/// `(t, x)` as a stage of a step evaluates it, with what the driver keeps of the point: `v` and
+/// The velocity `v = fβ + (fα − fβ) r` of `slide` (on its surface between its modes α and β)
+/// at `(t, x)` as a stage of a step evaluates it, with what the driver keeps of the point: `v` and
 /// `fβn` checked for finiteness (a non-finite field makes `v` non-finite), `fαn` left to
 /// [`FilippovEnd::na_error`] where the end of the step reads it — the stages before the last
 /// need neither it nor `fα − fβ`, and then the compiler does not compute them there.
-/// `alpha_side` names the motion in an error.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn filippov_stage<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    surface: usize,
-    alpha: Md::Mode,
-    beta: Md::Mode,
-    alpha_side: Side,
+    slide: Slide<Md::Mode>,
     t: f64,
     x: &State<N>,
 ) -> Result<(State<N>, FilippovEnd<N>), Fault>
@@ -48,7 +43,9 @@ where
 {
     probe.stats.field_evaluations += 2;
     probe.stats.surface_evaluations += 2;
-    let p = probe.model.filippov_velocity(surface, alpha, beta, t, x);
+    let p = probe
+        .model
+        .filippov_velocity(slide.surface, slide.alpha, slide.beta, t, x);
     let v = p.velocity;
     if all_finite(&v, [p.nb]) {
         let end = FilippovEnd {
@@ -58,34 +55,23 @@ where
         };
         Ok((v, end))
     } else {
-        Err(Fault::from(filippov_error(
-            probe, surface, alpha, beta, alpha_side, t, x,
-        )))
+        Err(Fault::from(filippov_error(probe, slide, t, x)))
     }
 }
 
 /// [`filippov_stage`] with `fαn` checked too: the velocity and the point at `(t, x)`.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn filippov_eval<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    surface: usize,
-    alpha: Md::Mode,
-    beta: Md::Mode,
-    alpha_side: Side,
+    slide: Slide<Md::Mode>,
     t: f64,
     x: &State<N>,
 ) -> Result<(State<N>, FilippovEnd<N>), Fault>
 where
     Md: Model<N, S>,
 {
-    let (v, end) = filippov_stage(probe, surface, alpha, beta, alpha_side, t, x)?;
-    let motion = Motion::Filippov(Slide {
-        surface,
-        alpha,
-        beta,
-        alpha_side,
-    });
-    match end.na_error(probe.model, surface, &motion, t, x) {
+    let (v, end) = filippov_stage(probe, slide, t, x)?;
+    let motion = Motion::Filippov(slide);
+    match end.na_error(probe.model, slide.surface, &motion, t, x) {
         None => Ok((v, end)),
         Some(e) => Err(Fault::from(e)),
     }
@@ -120,26 +106,22 @@ impl<const N: usize> FilippovEnd<N> {
 /// where `fβn − fαn` vanishes with both, [`Error::TwoFold`]; otherwise a non-finite field.
 #[cold]
 #[inline(never)]
-#[allow(clippy::too_many_arguments)]
 fn filippov_error<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    surface: usize,
-    alpha: Md::Mode,
-    beta: Md::Mode,
-    alpha_side: Side,
+    slide: Slide<Md::Mode>,
     t: f64,
     x: &State<N>,
 ) -> Error
 where
     Md: Model<N, S>,
 {
-    let motion = Motion::Filippov(Slide {
+    let Slide {
         surface,
         alpha,
         beta,
-        alpha_side,
-    });
-    let here = at(probe.model, t, &motion, x);
+        ..
+    } = slide;
+    let here = at(probe.model, t, &Motion::Filippov(slide), x);
     match two_fold(probe, surface, alpha, beta, t, x, TWO_FOLD) {
         Ok(true) => Error::TwoFold {
             surface: SurfaceRef::of(probe.model, surface),
@@ -156,7 +138,6 @@ pub(crate) const TWO_FOLD: f64 = 1e-6;
 /// Whether `(t, x)` is a two-fold of `surface` between `alpha` and `beta`: both normal
 /// components vanish, `|∇h · f| ≤ rel ‖∇h‖ ‖f‖` (∞-norms, `∇h` by central differences) for
 /// both fields.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn two_fold<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     surface: usize,
@@ -191,10 +172,7 @@ where
     Md: Model<N, S>,
 {
     pub probe: &'a mut Probe<'m, Md, N, S>,
-    pub surface: usize,
-    pub alpha: Md::Mode,
-    pub beta: Md::Mode,
-    pub alpha_side: Side,
+    pub slide: Slide<Md::Mode>,
 }
 
 impl<Md, const N: usize, const S: usize> Rhs<N> for FilippovStage<'_, '_, Md, N, S>
@@ -205,15 +183,7 @@ where
 
     #[inline(always)]
     fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, FilippovEnd<N>), Fault> {
-        filippov_stage(
-            self.probe,
-            self.surface,
-            self.alpha,
-            self.beta,
-            self.alpha_side,
-            t,
-            x,
-        )
+        filippov_stage(self.probe, self.slide, t, x)
     }
 
     /// `N − 1`: the motion keeps the state on the surface.
@@ -241,25 +211,19 @@ pub(crate) fn onto_slide<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let Slide {
-        surface,
-        alpha,
-        beta,
-        alpha_side,
-    } = slide;
     let motion = Motion::Filippov(slide);
     let mut moved = false;
     for _ in 0..2 {
         let (hv, point) = match known.take() {
             Some((hv, p)) => (hv, Some(p)),
-            None => (probe.surface(&motion, surface, t, x)?, None),
+            None => (probe.surface(&motion, slide.surface, t, x)?, None),
         };
         if hv == 0.0 {
             break;
         }
         let p = match point {
             Some(p) => p,
-            None => filippov_eval(probe, surface, alpha, beta, alpha_side, t, x)?.1,
+            None => filippov_eval(probe, slide, t, x)?.1,
         };
         // dx = c (fα − fβ): its scaled norm against the threshold, squared, as
         // c² Σ((fα − fβ)ᵢ/scaleᵢ)² ≤ 1e-6 N, so that the divisions by the scales run beside

@@ -515,10 +515,7 @@ where
     Md: Model<N, S>,
 {
     pub probe: &'a mut Probe<'m, Md, N, S>,
-    pub surfaces: [usize; MAX_SURFACES],
-    pub count: u8,
-    pub modes: [Md::Mode; CORNERS],
-    pub branch: u8,
+    pub on: Intersection<Md::Mode>,
 }
 
 impl<Md, const N: usize, const S: usize> Rhs<N> for IntersectionStage<'_, '_, Md, N, S>
@@ -528,42 +525,32 @@ where
     type Extra = Exits;
 
     fn eval(&mut self, t: f64, x: &State<N>) -> Result<(State<N>, Exits), Fault> {
-        let (surfaces, modes) = (&self.surfaces, &self.modes);
-        intersection_eval(self.probe, surfaces, self.count, modes, self.branch, t, x)
+        intersection_eval(self.probe, &self.on, t, x)
     }
 
     /// `N − count`: the motion keeps the state on `count` surfaces.
     fn degrees_of_freedom(&self) -> usize {
-        N.saturating_sub(usize::from(self.count)).max(1)
+        N.saturating_sub(usize::from(self.on.count)).max(1)
     }
 }
 
-/// The velocity of sliding on the intersection of `surfaces[..count]` at `(t, x)`, checked for
-/// finiteness, with its exit values (one solution for the weights, on `branch`, serves both).
-#[allow(clippy::too_many_arguments)]
+/// The velocity of sliding on the intersection `on` at `(t, x)`, checked for finiteness, with
+/// its exit values (one solution for the weights, on its branch, serves both).
 pub(crate) fn intersection_eval<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    surfaces: &[usize; MAX_SURFACES],
-    count: u8,
-    modes: &[Md::Mode; CORNERS],
-    branch: u8,
+    on: &Intersection<Md::Mode>,
     t: f64,
     x: &State<N>,
 ) -> Result<(State<N>, Exits), Fault>
 where
     Md: Model<N, S>,
 {
-    let (v, e) = intersection_point(probe, surfaces, count, modes, t, x)?.solve(branch);
+    let point = intersection_point(probe, &on.surfaces, on.count, &on.modes, t, x)?;
+    let (v, e) = point.solve(u8::from(on.branch));
     if v.iter().all(|c| c.is_finite()) {
         Ok((v, e))
     } else {
-        let motion = Motion::Intersection(Intersection {
-            surfaces: *surfaces,
-            count,
-            modes: *modes,
-            entered: 0,
-            branch: branch == 1,
-        });
+        let motion = Motion::Intersection(Intersection { entered: 0, ..*on });
         Err(Fault::from(Error::NonFiniteField(at(
             probe.model,
             t,

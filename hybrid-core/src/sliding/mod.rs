@@ -51,37 +51,20 @@ where
 {
     match motion {
         Motion::Mode(m) => Ok((probe.field(m, t, x)?, None)),
-        Motion::Filippov(Slide {
-            surface,
-            alpha,
-            beta,
-            alpha_side,
-        }) => {
-            let (v, end) = filippov_eval(probe, surface, alpha, beta, alpha_side, t, x)?;
+        Motion::Filippov(slide) => {
+            let (v, end) = filippov_eval(probe, slide, t, x)?;
             Ok((v, Some(StageEnd::Filippov(end))))
         }
-        Motion::Intersection(Intersection {
-            surfaces,
-            count,
-            modes,
-            branch,
-            ..
-        }) => {
-            let (v, exits) =
-                intersection_eval(probe, &surfaces, count, &modes, u8::from(branch), t, x)?;
+        Motion::Intersection(on) => {
+            let (v, exits) = intersection_eval(probe, &on, t, x)?;
             Ok((v, Some(StageEnd::Intersection(exits))))
         }
         Motion::Held(held) => {
             let (v, exits) = held_eval(probe, held, t, x)?;
             Ok((v, Some(StageEnd::Held(exits))))
         }
-        Motion::Constrained(Contact {
-            surface,
-            mode,
-            direction,
-            order,
-        }) => {
-            let (v, exits) = contact_eval(probe, surface, mode, direction, order, t, x)?;
+        Motion::Constrained(contact) => {
+            let (v, exits) = contact_eval(probe, contact, t, x)?;
             Ok((v, Some(StageEnd::Contact(exits))))
         }
     }
@@ -153,22 +136,11 @@ where
 {
     match motion {
         Motion::Mode(_) => Ok([f64::INFINITY; 2 * MAX_SURFACES]),
-        Motion::Intersection(Intersection {
-            surfaces,
-            count,
-            modes,
-            branch,
-            ..
-        }) => Ok(intersection_eval(probe, &surfaces, count, &modes, u8::from(branch), t, x)?.1),
+        Motion::Intersection(on) => Ok(intersection_eval(probe, &on, t, x)?.1),
         Motion::Held(held) => Ok(held_eval(probe, held, t, x)?.1),
-        Motion::Filippov(Slide {
-            surface,
-            alpha,
-            beta,
-            alpha_side,
-        }) => {
-            let (_, end) = filippov_eval(probe, surface, alpha, beta, alpha_side, t, x)?;
-            Ok(filippov_exits(alpha_side, &end))
+        Motion::Filippov(slide) => {
+            let (_, end) = filippov_eval(probe, slide, t, x)?;
+            Ok(filippov_exits(slide.alpha_side, &end))
         }
         Motion::Constrained(Contact {
             surface,
@@ -242,23 +214,12 @@ where
             let a = stepper.attempt(&mut stage, t, x, f, h)?;
             (a.x, a.f.map(|(f, ())| (f, None)), a.error)
         }
-        Motion::Filippov(Slide {
-            surface,
-            alpha,
-            beta,
-            alpha_side,
-        }) => {
-            let mut stage = FilippovStage {
-                surface,
-                alpha,
-                beta,
-                alpha_side,
-                probe,
-            };
+        Motion::Filippov(slide) => {
+            let mut stage = FilippovStage { slide, probe };
             let a = stepper.attempt(&mut stage, t, x, f, h)?;
             let end = match a.f {
                 Some((f, p)) => {
-                    if let Some(e) = p.na_error(model, surface, &motion, t + h, &a.x) {
+                    if let Some(e) = p.na_error(model, slide.surface, &motion, t + h, &a.x) {
                         return Err(Fault::from(e));
                     }
                     Some((f, Some(StageEnd::Filippov(p))))
@@ -267,20 +228,8 @@ where
             };
             (a.x, end, a.error)
         }
-        Motion::Intersection(Intersection {
-            surfaces,
-            count,
-            modes,
-            branch,
-            ..
-        }) => {
-            let mut stage = IntersectionStage {
-                surfaces,
-                count,
-                modes,
-                branch: u8::from(branch),
-                probe,
-            };
+        Motion::Intersection(on) => {
+            let mut stage = IntersectionStage { probe, on };
             let a = stepper.attempt(&mut stage, t, x, f, h)?;
             let end = a.f.map(|(f, e)| (f, Some(StageEnd::Intersection(e))));
             (a.x, end, a.error)
@@ -290,19 +239,8 @@ where
             let end = a.f.map(|(f, e)| (f, Some(StageEnd::Held(e))));
             (a.x, end, a.error)
         }
-        Motion::Constrained(Contact {
-            surface,
-            mode,
-            direction,
-            order,
-        }) => {
-            let mut stage = ConstrainedStage {
-                probe,
-                surface,
-                mode,
-                direction,
-                order,
-            };
+        Motion::Constrained(contact) => {
+            let mut stage = ConstrainedStage { probe, contact };
             let a = stepper.attempt(&mut stage, t, x, f, h)?;
             let end = a.f.map(|(f, e)| (f, Some(StageEnd::Contact(e))));
             (a.x, end, a.error)
@@ -311,8 +249,7 @@ where
 }
 
 /// A step of sliding on held switches: out of line, so that a model without switches (all the
-/// others) does not carry its stepper's instance inside the step loop (it cost the contact
-/// row of `sliding_ratio` 5–10 %).
+/// others) does not carry its stepper's instance inside the step loop.
 #[inline(never)]
 fn attempt_held<Md, St, const N: usize, const S: usize>(
     stepper: &mut St,
