@@ -116,6 +116,13 @@ impl Display for At {
 }
 
 /// Everything that can go wrong in a simulation.
+///
+/// The variants carry their payload inline, so that an error is matched on directly
+/// (`Err(Failure { error: Error::EventLimit { chain, .. }, .. })`). Inside a run the engine
+/// passes errors behind one pointer, so its hot path returns register-sized results; the
+/// error is unboxed once, when the run ends. Where it reaches the user it travels with the
+/// trajectory ([`crate::Failure`], the trajectory boxed) or from a cold call (the CSV
+/// writers, [`crate::Options::validate`]).
 #[derive(Clone, Debug, Error, PartialEq)]
 #[non_exhaustive]
 pub enum Error {

@@ -3,7 +3,6 @@
 //!
 //! `cargo bench --bench dsl`; ratios in BENCHMARKS.md.
 
-#[path = "common/evaporator.rs"]
 mod evaporator;
 
 use criterion::{criterion_group, criterion_main, Criterion};
