@@ -6,10 +6,10 @@
 //! in `probe.stats`, and check the values they combine.
 
 use crate::error::{At, Error, Fault, SurfaceRef};
+use crate::factor::HeldFactor;
 use crate::model::{Direction, FilippovPoint, Model, State, Transition};
 use crate::motion::Contact;
 use crate::motion::Motion;
-use crate::sliding::held::HeldFactor;
 use crate::trajectory::Stats;
 
 /// The model and the counts of its evaluations. Each method evaluates one thing the model

@@ -76,6 +76,7 @@ mod engine;
 mod error;
 mod eval;
 mod event;
+mod factor;
 mod geometry;
 mod model;
 mod motion;
@@ -89,9 +90,10 @@ pub use engine::simulate;
 pub use error::{At, ChainLink, CsvError, Error, SurfaceRef};
 pub use event::{Event, EventKind};
 pub use model::{
-    rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, State, Transition, Watch,
+    rate_by_difference, Direction, FilippovPoint, FilippovVelocity, Model, Side, State, Transition,
+    Watch,
 };
-pub use motion::{Contact, Held, Intersection, Motion, NamedMotion, Side, Slide, MAX_HELD};
+pub use motion::{Contact, Held, Intersection, Motion, NamedMotion, Slide, MAX_HELD};
 pub use nalgebra;
 pub use options::{Method, Options, RootFinder, SlidingMethod};
 pub use trajectory::{Failure, Sample, Stats, Termination, Trajectory};

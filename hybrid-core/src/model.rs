@@ -13,12 +13,58 @@
 //! Everything is statically dimensioned (`N`, `S` are const generics) and dispatched statically:
 //! the engine is generic over the model, so a `match` on the mode inlines into the stepping loop.
 
-use crate::motion::Side;
 use core::fmt::{Debug, Display};
 use nalgebra::SVector;
 
 /// A state vector of dimension `N`.
 pub type State<const N: usize> = SVector<f64, N>;
+
+/// A side of a switching surface: where `h < 0` or where `h > 0`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// `h < 0`.
+    Negative,
+    /// `h > 0`.
+    Positive,
+}
+
+impl Side {
+    /// `−1.0` on the negative side, `+1.0` on the positive one.
+    #[inline]
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Negative => -1.0,
+            Side::Positive => 1.0,
+        }
+    }
+
+    /// The other side.
+    #[inline]
+    pub fn opposite(self) -> Side {
+        match self {
+            Side::Negative => Side::Positive,
+            Side::Positive => Side::Negative,
+        }
+    }
+
+    /// The side a crossing in direction `d` ends on: positive after a rising one.
+    #[inline]
+    pub fn after(d: Direction) -> Side {
+        match d {
+            Direction::Rising => Side::Positive,
+            Direction::Falling => Side::Negative,
+        }
+    }
+
+    /// `±1`, as the engine keeps sides.
+    #[inline]
+    pub(crate) fn as_i8(self) -> i8 {
+        match self {
+            Side::Negative => -1,
+            Side::Positive => 1,
+        }
+    }
+}
 
 /// Direction in which a switching function crosses zero.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -1,55 +1,8 @@
 //! The motion that moves the state: a mode's own field, Filippov sliding on a surface or an
 //! intersection of surfaces, or a contact on a guard, with its display.
 
-use crate::model::{Direction, Model, Watch};
+use crate::model::{Direction, Model, Side, Watch};
 use core::fmt::{self, Debug, Display};
-
-/// A side of a switching surface: where `h < 0` or where `h > 0`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Side {
-    /// `h < 0`.
-    Negative,
-    /// `h > 0`.
-    Positive,
-}
-
-impl Side {
-    /// `−1.0` on the negative side, `+1.0` on the positive one.
-    #[inline]
-    pub fn sign(self) -> f64 {
-        match self {
-            Side::Negative => -1.0,
-            Side::Positive => 1.0,
-        }
-    }
-
-    /// The other side.
-    #[inline]
-    pub fn opposite(self) -> Side {
-        match self {
-            Side::Negative => Side::Positive,
-            Side::Positive => Side::Negative,
-        }
-    }
-
-    /// The side a crossing in direction `d` ends on: positive after a rising one.
-    #[inline]
-    pub fn after(d: Direction) -> Side {
-        match d {
-            Direction::Rising => Side::Positive,
-            Direction::Falling => Side::Negative,
-        }
-    }
-
-    /// `±1`, as the engine keeps sides.
-    #[inline]
-    pub(crate) fn as_i8(self) -> i8 {
-        match self {
-            Side::Negative => -1,
-            Side::Positive => 1,
-        }
-    }
-}
 
 /// Filippov sliding on `surface` between the region modes `alpha`, on `alpha_side` of the
 /// surface, and `beta`, on the other, with the equivalent field

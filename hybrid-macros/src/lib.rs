@@ -4,12 +4,12 @@
 //! the language; use it through `hybrid::model!`.
 //!
 //! The pipeline is parse (`parse`) → check (`check`) → expand (`expand`), each in its own
-//! module; the symbolic work of the expansion (the exact rates of the surfaces, the symbolic
-//! difference of two fields and its polynomial form) is done on one expression IR in
-//! `symbolic`, the derivatives of the rates on the guards of jumps in `rate_derivative`, the
-//! `sign(s)` switches are found in `switches`, the fallback of a model with errors is in
-//! `fallback`, and the crate's path in the generated code in `paths`. `expand_model` runs the
-//! pipeline on a `proc_macro2::TokenStream`, so it is testable outside the compiler.
+//! module. The symbolic work of the expansion (the exact rates of the surfaces and their
+//! derivatives, the symbolic difference of two fields and its polynomial form) is done on one
+//! expression IR in `symbolic`; the `sign(s)` switches are found in `switches`, the fallback
+//! of a model with errors is in `fallback`, and the crate's path in the generated code in
+//! `paths`. `expand_model` runs the pipeline on a `proc_macro2::TokenStream`, so it is
+//! testable outside the compiler.
 
 mod ast;
 mod check;
@@ -17,7 +17,6 @@ mod expand;
 mod fallback;
 mod parse;
 mod paths;
-mod rate_derivative;
 mod switches;
 mod symbolic;
 

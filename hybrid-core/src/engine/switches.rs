@@ -4,8 +4,9 @@
 
 use super::Engine;
 use crate::error::Fault;
+use crate::model::Side;
 use crate::model::{Direction, Model, Transition, Watch};
-use crate::motion::{Held, Motion, Side, MAX_HELD};
+use crate::motion::{Held, Motion, MAX_HELD};
 use crate::sliding::held::{affine, decide, gains, Hold};
 use crate::stepper::Stepper;
 

@@ -4,8 +4,9 @@
 use super::Engine;
 use crate::error::Fault;
 use crate::event::EventKind;
+use crate::model::Side;
 use crate::model::{Direction, Model, Transition};
-use crate::motion::{Intersection, Side, Slide};
+use crate::motion::{Intersection, Slide};
 use crate::motion::{Motion, MAX_SURFACES};
 use crate::options::SlidingMethod;
 use crate::stepper::Stepper;

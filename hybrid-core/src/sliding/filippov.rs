@@ -12,9 +12,10 @@
 use crate::error::{Error, Fault, SurfaceRef};
 use crate::eval::{all_finite, at, non_finite_surface, Probe};
 use crate::geometry::gradient;
+use crate::model::Side;
 use crate::model::{Model, State};
+use crate::motion::Slide;
 use crate::motion::{Exits, Motion, MAX_SURFACES};
-use crate::motion::{Side, Slide};
 use crate::stepper::Rhs;
 
 /// What the driver keeps of a Filippov point: the normal components (the exit values) and the

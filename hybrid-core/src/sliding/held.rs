@@ -39,10 +39,11 @@
 
 use crate::error::{Error, Fault};
 use crate::eval::{all_finite, at, Probe};
+use crate::factor::HeldFactor;
 use crate::model::{Model, State};
-use crate::motion::{Exits, Held, Motion, HELD_WORDS, MAX_SURFACES};
+use crate::motion::{Exits, Held, Motion, MAX_SURFACES};
 use crate::stepper::{scaled_norm, Rhs};
-use nalgebra::{DMatrix, DVector, Dyn, LU};
+use nalgebra::{DMatrix, DVector};
 
 /// The most switches whose solutions [`decide`] enumerates (`3ᵏ` classifications).
 pub(crate) const ENUMERATED: usize = 6;
@@ -217,57 +218,6 @@ where
     Ok(true)
 }
 
-/// `M` of the held switches `held` factorised: by its diagonal where it is diagonal
-/// (decoupled relays, contacts that act on their own slip only), else by LU.
-pub(crate) struct HeldFactor {
-    /// The held set it was computed for.
-    held: [u64; HELD_WORDS],
-    /// `M`, diagonal or LU-factorised.
-    m: Factored,
-    /// `‖M‖∞` (max entry).
-    size: f64,
-}
-
-enum Factored {
-    Diagonal(DVector<f64>),
-    Lu(LU<f64, Dyn, Dyn>),
-}
-
-impl HeldFactor {
-    /// The factorisation of `m` for `held`, or `None` where `m` is singular.
-    pub(crate) fn new<M>(held: &Held<M>, m: &DMatrix<f64>) -> Option<HeldFactor> {
-        let k = m.nrows();
-        let diagonal = (0..k).all(|r| (0..k).all(|c| r == c || m[(r, c)] == 0.0));
-        let factored = if diagonal {
-            let d = m.diagonal();
-            if d.iter().any(|&v| v == 0.0 || !v.is_finite()) {
-                return None;
-            }
-            Factored::Diagonal(d)
-        } else {
-            let lu = m.clone().lu();
-            if !lu.is_invertible() {
-                return None;
-            }
-            Factored::Lu(lu)
-        };
-        Some(HeldFactor {
-            held: held.held,
-            m: factored,
-            size: m.amax(),
-        })
-    }
-
-    /// `M⁻¹ b`.
-    pub(crate) fn solve(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
-        let x = match &self.m {
-            Factored::Diagonal(d) => b.component_div(d),
-            Factored::Lu(lu) => lu.solve(b)?,
-        };
-        x.iter().all(|v| v.is_finite()).then_some(x)
-    }
-}
-
 /// The signs of `mode` with the held switches `surfaces` at the controls `u`.
 fn with_controls<const S: usize>(
     base: &[f64; S],
@@ -314,7 +264,7 @@ fn factor<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    if !fresh && probe.held.as_ref().is_some_and(|f| f.held == held.held) {
+    if !fresh && probe.held.as_ref().is_some_and(|f| f.is_for(&held)) {
         return Ok(true);
     }
     let g = gains(probe, held.mode, surfaces, t, x)?;
@@ -353,7 +303,7 @@ where
         let Some(f) = probe.held.as_ref() else {
             break;
         };
-        let size = f.size;
+        let size = f.size();
         let Some(mut u) = f.solve(&-&q) else {
             continue;
         };

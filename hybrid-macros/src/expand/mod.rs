@@ -9,16 +9,17 @@
 mod contract;
 mod declarations;
 mod filippov;
+mod rate_derivative;
 mod regions;
 mod switched;
 
 use self::contract::{field_arm, impact_arm, transition_arm, watch_arm, zeno_arm};
 pub(crate) use self::declarations::declarations;
 use self::filippov::filippov_fn;
+use self::rate_derivative::rate_derivative_fn;
 use self::regions::region_fns;
 use crate::ast::*;
 use crate::check::Checked;
-use crate::rate_derivative::rate_derivative_fn;
 use crate::symbolic::rate::{along_f, derivative_of, Deriv, Names};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned};

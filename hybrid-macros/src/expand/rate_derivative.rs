@@ -16,9 +16,9 @@
 //! differentiator cannot form only makes the guards that need it fall back to the engine's
 //! difference.
 
+use super::binding;
 use crate::ast::{BodyItem, ModelDef};
 use crate::check::{Checked, CheckedMode};
-use crate::expand::binding;
 use crate::symbolic::rate::{derivative_of, Deriv, Names};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote, quote_spanned};
@@ -168,8 +168,8 @@ pub fn rate_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStre
         return quote! {};
     }
     let (mode_ty, prelude) = (
-        crate::expand::mode_type(def),
-        crate::expand::switch_prelude(def),
+        super::mode_type(def),
+        super::switch_prelude(def),
     );
     quote! {
         /// `D r = ∂r/∂t dt + ∇r · w` of the rate `r = dh/dt|f_mode` on the guards of jumps,
