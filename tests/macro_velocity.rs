@@ -83,6 +83,20 @@ hybrid::model! {
     }
 }
 
+hybrid::model! {
+    /// One product written in a different order in each mode (`(k m) y` and `(y k) m` round
+    /// differently), beside terms that differ: the difference of the fields keeps only what
+    /// differs, exactly.
+    model Commuted {
+        param k: f64 = 0.7;
+        param m: f64 = 1.3;
+        state x, y;
+        surface s = x;
+        mode A where s < 0 { d(x) = 1.0; d(y) = k * m * y + 1.0; }
+        mode B where s > 0 { d(x) = -1.0; d(y) = y * k * m - 1.0; }
+    }
+}
+
 /// Filippov's velocity from both fields: the trait's default.
 fn formula<M: Model<N, S>, const N: usize, const S: usize>(
     m: &M,
@@ -221,6 +235,42 @@ fn the_difference_cancels_the_shared_terms_exactly() {
     let y = Filippov2d::state(0.3, 0.0);
     let d = Filippov2d.filippov_velocity(0, Filippov2dMode::Below, Filippov2dMode::Above, 1.0, &y);
     assert_eq!(d.diff, vector![2.0, 2.0 - y[0]]);
+}
+
+#[test]
+fn a_product_cancels_whatever_the_order_of_its_factors() {
+    use CommutedMode::*;
+    let c = Commuted::default();
+    // Points where `(k m) y` and `(y k) m` differ in their last bit: the difference must not
+    // carry that rounding.
+    let mut rounded_apart = 0;
+    for j in 0..200 {
+        let y = -3.0 + 0.0301 * f64::from(j);
+        rounded_apart += usize::from(c.k * c.m * y != y * c.k * c.m);
+        let v = c.filippov_velocity(0, A, B, 0.0, &vector![0.0, y]);
+        assert_eq!(v.diff, vector![2.0, 2.0], "at y = {y}");
+    }
+    assert!(
+        rounded_apart > 10,
+        "the points exercise the rounding ({rounded_apart})"
+    );
+    // A run against the closed form: in A from (−1/2, y₀), y = (y₀ + 1/λ) e^{λt} − 1/λ with
+    // λ = k m, until x reaches 0 at t = 1/2; then sliding with r = 1/2 and y' = λ y.
+    let lambda = c.k * c.m;
+    let y0 = 0.4;
+    let opts = hybrid::Options::default().rtol(1e-10).atol(1e-12);
+    let run = hybrid::simulate(&c, A, 0.0, Commuted::state(-0.5, y0), 2.0, &opts).unwrap();
+    let ys = (y0 + 1.0 / lambda) * (0.5 * lambda).exp() - 1.0 / lambda;
+    let exact = ys * (1.5 * lambda).exp();
+    let last = run.last.x;
+    // The integration's error over two time units at rtol 1e-10: well inside 1e-8 relative.
+    assert!(
+        (last[1] - exact).abs() <= 1e-8 * exact.abs(),
+        "{} against {exact}",
+        last[1]
+    );
+    assert!(last[0].abs() <= 1e-12, "on the surface: x = {}", last[0]);
+    assert!(matches!(run.last.motion, hybrid::Motion::Filippov(_)));
 }
 
 #[test]

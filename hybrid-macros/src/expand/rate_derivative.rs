@@ -167,10 +167,7 @@ pub fn rate_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStre
     if arms.is_empty() {
         return quote! {};
     }
-    let (mode_ty, prelude) = (
-        super::mode_type(def),
-        super::switch_prelude(def),
-    );
+    let (mode_ty, prelude) = (super::mode_type(def), super::switch_prelude(def));
     quote! {
         /// `D r = ∂r/∂t dt + ∇r · w` of the rate `r = dh/dt|f_mode` on the guards of jumps,
         /// differentiated by the macro; `None` (the engine's difference) elsewhere.
