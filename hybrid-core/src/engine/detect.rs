@@ -167,7 +167,8 @@ where
 /// What the search over one step reads of the run: its state at the start of the step
 /// (time, state, velocity, motion, sides, and the values, rates and exit values there), the
 /// options and the stepper's dense output. It changes nothing of the run: the probe's
-/// evaluation counts, and its own cache of the last dense-output point, are all it writes.
+/// evaluation counts (and, sliding on held switches, the probe's kept factorisation of their
+/// matrix) and its own cache of the last dense-output point are all it writes.
 pub(super) struct Search<'s, 'a, Md, St, const N: usize, const S: usize>
 where
     Md: Model<N, S>,

@@ -56,7 +56,7 @@ impl Tolerances {
     }
 
     /// A state is on a surface when it reaches it within a few of this time at its rate:
-    /// `τ(t)` (see `on_surface` in `settle.rs`).
+    /// `τ(t)` (see `on_surface` in `regions.rs`).
     #[inline]
     pub(super) fn on_surface(self, t: f64) -> f64 {
         self.resolution(t)

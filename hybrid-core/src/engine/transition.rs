@@ -183,7 +183,8 @@ where
         }
         if self.opt.sliding != SlidingMethod::Off {
             let beta_pushes_back = self.pushes_back(beta, i, d)?;
-            // `alpha` reached the surface moving in `d`: `settle` found it so (`contact`), or
+            // `alpha` reached the surface moving in `d`: `settle` found it so (`contact`, in
+            // regions.rs), or
             // the step saw it cross. Where its normal component points back (a rounding of a
             // grazing: it crosses within the event tolerance, as the step saw), `beta` pushing
             // back still makes it a slide, which ends at once if `alpha` does turn back.

@@ -4,8 +4,8 @@
 //! ([`held`]), and a contact along a guard after impacts
 //! ([`constrained`]). The functions here dispatch on the [`Motion`] to those modules: the
 //! velocity ([`motion_eval`]), the exit functions ([`exit_values`]) and the projection back
-//! onto the surfaces ([`project`]); the stages of a step are each module's `Rhs`, which the
-//! step loop instantiates per motion (one stepper instance per kind).
+//! onto the surfaces ([`project`]) and a step's attempt ([`attempt`]), whose stages are each
+//! module's `Rhs`, one stepper instance per kind of motion.
 
 pub(crate) mod constrained;
 pub(crate) mod filippov;

@@ -4,10 +4,11 @@
 //! polynomials ([`polynomial`]).
 //!
 //! Every node keeps the source expression it was read from, and the generated code is written
-//! from those sources, so an expression the macro passes through evaluates exactly as the
-//! user wrote it. Comparisons go through [`Node::key`], a canonical text in which the
-//! operands of `+` and `·` are sorted: `a·b` and `b·a` are one product, `a + b` and `b + a`
-//! one sum.
+//! from those sources: a term the macro passes through evaluates as the user wrote it, and
+//! what it rearranges (a difference's terms, the literals it adds up, an expanded product)
+//! differs from the expression as written by rounding only. Comparisons go through
+//! [`Node::key`], a canonical text in which the operands of `+` and `·` are sorted: `a·b`
+//! and `b·a` are one product, `a + b` and `b + a` one sum.
 
 pub mod polynomial;
 pub mod rate;
@@ -128,6 +129,14 @@ impl<'a> Node<'a> {
             || matches!(self.kind, Kind::Int(Some(0)))
     }
 
+    /// The node inside any parentheses and invisible groups around it.
+    pub fn bare(&self) -> &Node<'a> {
+        match &self.kind {
+            Kind::Paren(inner) | Kind::Group(inner) => inner.bare(),
+            _ => self,
+        }
+    }
+
     /// Whether the node is a product or quotient.
     pub fn is_product(&self) -> bool {
         matches!(self.kind, Kind::Binary(Op::Mul | Op::Div, ..))
@@ -139,8 +148,12 @@ impl<'a> Node<'a> {
     }
 
     /// The canonical text by which nodes are compared: equal keys are the same expression up
-    /// to the order of the operands of `+` and `·`, parentheses, and where the minus signs of
-    /// a sum's terms and of a product's or quotient's factors stand.
+    /// to the order and grouping of the operands of `+` and `·`, parentheses, and where the
+    /// minus signs of a sum's terms and of a product's or quotient's factors stand (a minus
+    /// in front of a sum is distributed over its terms). Everything else — a method call, a
+    /// cast, a call, a literal — is compared by its text: a method's receiver is not
+    /// rearranged, since `signum` or `atan2` tell `−0` from `+0`, which a rearranged sum can
+    /// turn into each other.
     pub fn key(&self) -> String {
         match &self.kind {
             Kind::Paren(inner) | Kind::Group(inner) => inner.key(),
@@ -159,17 +172,7 @@ impl<'a> Node<'a> {
                 (true, key) => format!("(-{key})"),
             },
             Kind::Name(ident) => ident.to_string(),
-            Kind::Method {
-                method,
-                receiver,
-                args,
-                part,
-            } => {
-                let args: Vec<String> = args.iter().map(Node::key).collect();
-                let part = part.map_or(String::new(), |p| format!(".{p}"));
-                format!("({}).{method}({}){part}", receiver.key(), args.join(", "))
-            }
-            Kind::Float(_) | Kind::Int(_) | Kind::Cast(_) | Kind::Opaque => {
+            Kind::Float(_) | Kind::Int(_) | Kind::Method { .. } | Kind::Cast(_) | Kind::Opaque => {
                 self.source.to_token_stream().to_string()
             }
         }
@@ -252,7 +255,7 @@ mod tests {
         assert_eq!(key("x + y - z"), key("-z + (y + x)"));
         assert_eq!(key("(-a) * b"), key("-(b * a)"));
         assert_eq!(key("k * (x1 - x2)"), key("(-x2 + x1) * k"));
-        assert_eq!(key("a.sin() * 2.0"), key("2.0 * (a).sin()"));
+        assert_eq!(key("a.sin() * 2.0"), key("2.0 * a.sin()"));
         assert_eq!(key("(-a) / b"), key("-(a / b)"));
         assert_eq!(key("a / (-b) * c"), key("-(c * (a / b))"));
         // Not the same expression: different keys.
@@ -262,5 +265,9 @@ mod tests {
         assert_ne!(key("a * b + c"), key("a * (b + c)"));
         assert_ne!(key("-a"), key("a"));
         assert_ne!(key("2.0 * a"), key("2 * a"));
+        // Method calls by their text: a receiver that is zero with either sign is not
+        // rearranged, nor a turbofish dropped.
+        assert_ne!(key("(-(a - b)).signum()"), key("(b - a).signum()"));
+        assert_ne!(key("x.scaled::<2>()"), key("x.scaled::<3>()"));
     }
 }

@@ -6,18 +6,27 @@
 //! and added in `f64` at expansion time, so the result differs from evaluating the expression
 //! as written by rounding only.
 
-use super::terms::{factor, unsigned, Shape, Term};
-use super::{signed_key, Kind, Node, Op};
+use super::terms::{factor, key_with_sign, unsigned, Shape, Term};
+use super::{Kind, Node, Op};
 use proc_macro2::TokenStream;
 use quote::quote;
 use syn::Expr;
 
-/// A product `c · a₁ · a₂ ⋯` of a coefficient and atoms (factors that are not literals, each
-/// with its key and tokens, sorted by key so that equal products compare equal).
+/// A product `c · a₁ · a₂ ⋯` of a coefficient and atoms (factors that are not literals),
+/// sorted by their text: the order in which the product is written out.
 #[derive(Clone)]
 pub struct Monomial {
     coefficient: f64,
-    atoms: Vec<(String, TokenStream)>,
+    atoms: Vec<Atom>,
+}
+
+/// A factor of a monomial: its tokens, their text (the order of the product), and its key,
+/// by which two monomials' atoms are compared.
+#[derive(Clone)]
+struct Atom {
+    key: String,
+    text: String,
+    tokens: TokenStream,
 }
 
 /// A sum of terms read as a polynomial in its atoms: each term a product of literals and
@@ -45,7 +54,7 @@ pub fn polynomial(terms: &[Term]) -> Option<Vec<Monomial>> {
         if negative {
             m.coefficient = -m.coefficient;
         }
-        m.atoms.sort_by(|a, b| a.0.cmp(&b.0));
+        m.atoms.sort_by(|a, b| a.text.cmp(&b.text));
         out.push(m);
     }
     Some(combine(out))
@@ -85,14 +94,17 @@ fn factors(e: &Node, m: &mut Monomial) -> Option<()> {
     }
 }
 
-/// Multiplies the atom `e` into `m`, its signs into the coefficient; atoms are compared by
-/// their [`Node::key`].
+/// Multiplies the atom `e` into `m`, its signs into the coefficient.
 fn atom(e: &Node, m: &mut Monomial) {
     let (negative, tokens, _) = factor(e);
     if negative {
         m.coefficient = -m.coefficient;
     }
-    m.atoms.push((signed_key(e).1, tokens));
+    m.atoms.push(Atom {
+        key: key_with_sign(e, negative, &tokens),
+        text: tokens.to_string(),
+        tokens,
+    });
 }
 
 /// The monomials with equal atoms added up (coefficients in `f64`, at expansion time), those
@@ -101,7 +113,8 @@ fn combine(monomials: Vec<Monomial>) -> Vec<Monomial> {
     let mut out: Vec<Monomial> = Vec::new();
     for m in monomials {
         let same = |o: &Monomial| {
-            o.atoms.len() == m.atoms.len() && o.atoms.iter().zip(&m.atoms).all(|(a, b)| a.0 == b.0)
+            o.atoms.len() == m.atoms.len()
+                && o.atoms.iter().zip(&m.atoms).all(|(a, b)| a.key == b.key)
         };
         match out.iter_mut().find(|o| same(o)) {
             Some(o) => o.coefficient += m.coefficient,
@@ -119,7 +132,7 @@ pub fn cross(a: &[Monomial], b: &[Monomial], c: &[Monomial], d: &[Monomial]) -> 
         for x in p {
             for y in q {
                 let mut atoms: Vec<_> = x.atoms.iter().chain(&y.atoms).cloned().collect();
-                atoms.sort_by(|u, v| u.0.cmp(&v.0));
+                atoms.sort_by(|u, v| u.text.cmp(&v.text));
                 out.push(Monomial {
                     coefficient: x.coefficient * y.coefficient,
                     atoms,
@@ -137,7 +150,7 @@ pub fn monomial_tokens(m: &Monomial) -> Option<TokenStream> {
         return None;
     }
     let c = proc_macro2::Literal::f64_unsuffixed(m.coefficient.abs());
-    let mut atoms = m.atoms.iter().map(|(_, t)| t);
+    let mut atoms = m.atoms.iter().map(|a| &a.tokens);
     let product = match atoms.next() {
         None => quote! { #c },
         Some(first) if m.coefficient.abs() == 1.0 => quote! { #first #(* #atoms)* },
@@ -184,6 +197,11 @@ mod tests {
             Vec::<String>::new()
         );
         assert_eq!(cross("(2.0) * x", "y", "y", "x"), ["(3.0*x*y)"]);
+        // A minus inside nested parentheses counts: −a x + a x = 0, not 2 a x.
+        assert_eq!(
+            cross("x * (((-a)))", "1.0", "a * x", "1.0"),
+            Vec::<String>::new()
+        );
         // In a product, a quotient or a parenthesised sum is one factor.
         assert_eq!(
             cross("u / v", "y", "3.0 * (p + q)", "2.0"),

@@ -24,7 +24,7 @@ pub struct Term<'a> {
     pub negative: bool,
     /// The term without its sign, as tokens.
     tokens: TokenStream,
-    /// The term's [`Node::key`] without its sign, by which terms are compared.
+    /// The term's key without its sign ([`signed_key`]), by which terms are compared.
     key: String,
     /// The term as it appears in the source (with its sign's minus where it had one).
     pub node: Node<'a>,
@@ -68,8 +68,7 @@ fn collect<'a>(e: &Node<'a>, negative: bool, out: &mut Vec<Term<'a>>) {
         _ if e.is_zero() => {}
         _ => {
             let (flip, tokens, shape) = unsigned(e);
-            let (flip_key, key) = signed_key(e);
-            debug_assert_eq!(flip, flip_key, "{key}");
+            let key = key_with_sign(e, flip, &tokens);
             out.push(Term {
                 negative: negative != flip,
                 key,
@@ -78,6 +77,16 @@ fn collect<'a>(e: &Node<'a>, negative: bool, out: &mut Vec<Term<'a>>) {
                 shape,
             });
         }
+    }
+}
+
+/// `e`'s key without its sign ([`signed_key`]) when that sign is `flip`, the sign taken out of
+/// `tokens`; otherwise (a form the two read differently) the text of `tokens`, which only
+/// the same tokens with the same sign match.
+pub(super) fn key_with_sign(e: &Node, flip: bool, tokens: &TokenStream) -> String {
+    match signed_key(e) {
+        (sign, key) if sign == flip => key,
+        _ => format!("#{tokens}"),
     }
 }
 
@@ -95,7 +104,9 @@ pub(super) fn unsigned<'a>(e: &Node<'a>) -> (bool, TokenStream, Shape<'a>) {
             let (n, t, s) = unsigned(inner);
             (!n, t, s)
         }
-        Kind::Paren(inner) if inner.is_product() || inner.is_negation() => unsigned(inner),
+        Kind::Paren(inner) if inner.bare().is_product() || inner.bare().is_negation() => {
+            unsigned(inner)
+        }
         Kind::Group(inner) => unsigned(inner),
         Kind::Binary(op @ (Op::Mul | Op::Div), l, r) => {
             let (nl, l, _) = factor(l);
@@ -135,7 +146,7 @@ pub(super) fn factor<'a>(e: &Node<'a>) -> (bool, TokenStream, Shape<'a>) {
     )
 }
 
-/// `a − b` as terms: every term of `b` equal to one of `a` (same sign, same tokens) cancels
+/// `a − b` as terms: every term of `b` equal to one of `a` (same sign, same key) cancels
 /// with it; the rest of `a` follows, then the rest of `b` with its signs flipped.
 pub fn difference<'a>(a: Vec<Term<'a>>, b: Vec<Term<'a>>) -> Vec<Term<'a>> {
     let mut a: Vec<Option<Term>> = a.into_iter().map(Some).collect();
@@ -295,6 +306,28 @@ mod tests {
         // Different products do not.
         assert_eq!(difference("a * b", "a * c"), "(a*b)-(a*c)");
         assert_eq!(difference("a / b", "b / a"), "(a/b)-(b/a)");
+    }
+
+    #[test]
+    fn minus_signs_inside_nested_parentheses_are_not_lost() {
+        // The sign a term's tokens take out and the sign its key takes out agree however
+        // deep the parentheses around a factor's minus.
+        for src in [
+            "k * ((-a))",
+            "a / ((-b))",
+            "(-(-(a))) * b",
+            "(-(a * b)) / (-c)",
+            "((a)) * (-(b / c))",
+            "(((-x))) * (((y)))",
+        ] {
+            let e: Expr = syn::parse_str(src).unwrap();
+            let n = Node::new(&e);
+            assert_eq!(unsigned(&n).0, signed_key(&n).0, "{src}");
+        }
+        // So these do not cancel: their values have opposite signs.
+        assert_eq!(difference("k * ((-a))", "a * k"), "-(k*a)-(a*k)");
+        assert_eq!(difference("a / ((-b))", "a / b"), "-(a/b)-(a/b)");
+        assert_eq!(difference("k * ((-a))", "-(a * k)"), "0.0");
     }
 
     #[test]
