@@ -1,7 +1,8 @@
 //! The matrix `M = [∇hⱼ · gᵢ]` of held sliding ([`crate::sliding::held`]) kept factorised
 //! for the solves of the equivalent control at every stage: by its diagonal where it is
-//! diagonal, else by LU, with the held set it was computed for. The [`crate::eval::Probe`]
-//! keeps the last one, so that stages on a constant `M` reuse it.
+//! diagonal, else by LU, with the held set it was computed for and room for the vectors a
+//! stage works with. The [`crate::eval::Probe`] keeps the last one, so that stages on a
+//! constant `M` reuse it and allocate nothing.
 
 use crate::motion::{Held, HELD_WORDS};
 use nalgebra::{DMatrix, DVector, Dyn, LU};
@@ -11,15 +12,43 @@ use nalgebra::{DMatrix, DVector, Dyn, LU};
 pub(crate) struct HeldFactor {
     /// The held set it was computed for.
     held: [u64; HELD_WORDS],
+    /// The held switches, in increasing index.
+    pub surfaces: Vec<usize>,
     /// `M`, diagonal or LU-factorised.
-    m: Factored,
+    pub m: Factored,
     /// `‖M‖∞` (max entry).
-    size: f64,
+    pub size: f64,
+    /// Room for a stage's vectors of `k` entries.
+    pub scratch: Scratch,
 }
 
-enum Factored {
+/// A stage's vectors of `k` entries: the rates `q` along `f₀`, the control `u`, the residual
+/// `r` of the tangency.
+pub(crate) struct Scratch {
+    pub q: DVector<f64>,
+    pub u: DVector<f64>,
+    pub r: DVector<f64>,
+}
+
+/// `M` factorised.
+pub(crate) enum Factored {
     Diagonal(DVector<f64>),
     Lu(LU<f64, Dyn, Dyn>),
+}
+
+impl Factored {
+    /// `b ← M⁻¹ b`; `false` (and `b` undefined) where `M` is singular or the solution is not
+    /// finite.
+    pub(crate) fn solve_in_place(&self, b: &mut DVector<f64>) -> bool {
+        let solved = match self {
+            Factored::Diagonal(d) => {
+                b.component_div_assign(d);
+                true
+            }
+            Factored::Lu(lu) => lu.solve_mut(b),
+        };
+        solved && b.iter().all(|v| v.is_finite())
+    }
 }
 
 impl HeldFactor {
@@ -42,8 +71,14 @@ impl HeldFactor {
         };
         Some(HeldFactor {
             held: held.held,
+            surfaces: held.surfaces().collect(),
             m: factored,
             size: m.amax(),
+            scratch: Scratch {
+                q: DVector::zeros(k),
+                u: DVector::zeros(k),
+                r: DVector::zeros(k),
+            },
         })
     }
 
@@ -52,17 +87,9 @@ impl HeldFactor {
         self.held == held.held
     }
 
-    /// `‖M‖∞` (its largest entry in magnitude).
-    pub(crate) fn size(&self) -> f64 {
-        self.size
-    }
-
     /// `M⁻¹ b`.
     pub(crate) fn solve(&self, b: &DVector<f64>) -> Option<DVector<f64>> {
-        let x = match &self.m {
-            Factored::Diagonal(d) => b.component_div(d),
-            Factored::Lu(lu) => lu.solve(b)?,
-        };
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        let mut x = b.clone();
+        self.m.solve_in_place(&mut x).then_some(x)
     }
 }

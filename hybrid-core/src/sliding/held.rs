@@ -231,49 +231,138 @@ fn with_controls<const S: usize>(
     s
 }
 
-/// The rates `dhⱼ/dt` of the held switches along `f`.
-fn rates<Md, const N: usize, const S: usize>(
+/// The rates `dhⱼ/dt` of the held switches `surfaces` along `f`, into `r`.
+fn rates_into<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
-    mode: Md::Mode,
-    surfaces: &[usize],
-    t: f64,
-    x: &State<N>,
-    f: &State<N>,
-) -> Result<DVector<f64>, Fault>
+    (mode, surfaces): (Md::Mode, &[usize]),
+    (t, x, f): (f64, &State<N>, &State<N>),
+    r: &mut DVector<f64>,
+) -> Result<(), Fault>
 where
     Md: Model<N, S>,
 {
-    let mut r = DVector::zeros(surfaces.len());
     for (rj, &j) in r.iter_mut().zip(surfaces) {
         *rj = probe.rate(mode, j, t, x, f)?;
     }
-    Ok(r)
+    Ok(())
 }
 
-/// The factorisation of the held switches' `M` for `held`: the one kept in `probe` when it
-/// was computed for the same switches (a preconditioner: [`held_point`] checks what it
-/// gives), else `M` at `(t, x)` factorised and kept.
-fn factor<Md, const N: usize, const S: usize>(
+/// `M` of the held switches `held` at `(t, x)` factorised (`k + 1` fields), or `None` where it
+/// is singular.
+fn fresh_factor<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
-    surfaces: &[usize],
     t: f64,
     x: &State<N>,
-    fresh: bool,
-) -> Result<bool, Fault>
+) -> Result<Option<HeldFactor>, Fault>
 where
     Md: Model<N, S>,
 {
-    if !fresh && probe.held.as_ref().is_some_and(|f| f.is_for(&held)) {
-        return Ok(true);
+    let surfaces: Vec<usize> = held.surfaces().collect();
+    let g = gains(probe, held.mode, &surfaces, t, x)?;
+    Ok(HeldFactor::new(&held, &g.m))
+}
+
+/// The factorisation of the held switches' `M` kept in `probe` when it was computed for the
+/// same switches (a preconditioner: [`held_point`] checks what it gives), else `M` at
+/// `(t, x)` factorised; taken out of `probe`, to be put back.
+fn kept_factor<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    t: f64,
+    x: &State<N>,
+) -> Result<Option<HeldFactor>, Fault>
+where
+    Md: Model<N, S>,
+{
+    match probe.held.take() {
+        Some(f) if f.is_for(&held) => Ok(Some(f)),
+        _ => fresh_factor(probe, held, t, x),
     }
-    let g = gains(probe, held.mode, surfaces, t, x)?;
-    probe.held = HeldFactor::new(&held, &g.m);
-    Ok(probe.held.is_some())
+}
+
+/// The velocity `v = f(σ_A = u)` of the held switches at `(t, x)` with the equivalent control
+/// `u` (left in the factorisation's scratch), or `None` where the factorisation's `u` does not
+/// converge (or `M` is singular). `Err` where the fresh factorisation's refinement leaves a
+/// residual above `√ε`: the field is not affine in the held signs there.
+fn refine<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    held: Held<Md::Mode>,
+    (t, x): (f64, &State<N>),
+    base: &[f64; S],
+    f: &mut HeldFactor,
+    fresh: bool,
+) -> Result<Option<State<N>>, Fault>
+where
+    Md: Model<N, S>,
+{
+    let HeldFactor {
+        surfaces,
+        m,
+        size,
+        scratch,
+        ..
+    } = f;
+    let (u, r, q) = (&mut scratch.u, &mut scratch.r, &scratch.q);
+    u.copy_from(q);
+    u.neg_mut();
+    if !m.solve_in_place(u) {
+        return Ok(None);
+    }
+    for iteration in 0..4 {
+        let v = field_with(probe, held.mode, t, x, &with_controls(base, surfaces, u))?;
+        rates_into(probe, (held.mode, surfaces), (t, x, &v), r)?;
+        let scale = q.amax() + *size * (1.0 + u.amax());
+        // With `M` exact at the point, the last refinement is as good as rounding lets it; a
+        // residual above `√ε` of the terms then is a field not affine in the held signs here
+        // (affinity is checked where the motion begins only).
+        if r.amax() <= 256.0 * f64::EPSILON * scale {
+            return Ok(Some(v));
+        }
+        if fresh && iteration == 3 {
+            if r.amax() <= f64::EPSILON.sqrt() * scale {
+                return Ok(Some(v));
+            }
+            return Err(Fault::from(intersection_error(
+                probe,
+                surfaces,
+                "no control keeps the state on the held switches: the field is not affine in \
+                 their signs here",
+                (held, t, x),
+            )));
+        }
+        if !m.solve_in_place(r) {
+            return Ok(None);
+        }
+        *u -= &*r;
+    }
+    Ok(None)
+}
+
+/// [`Error::IntersectionSliding`] on `surfaces` for `reason`, sliding on `held` at `(t, x)`.
+#[cold]
+fn intersection_error<Md, const N: usize, const S: usize>(
+    probe: &Probe<'_, Md, N, S>,
+    surfaces: &[usize],
+    reason: &'static str,
+    (held, t, x): (Held<Md::Mode>, f64, &State<N>),
+) -> Error
+where
+    Md: Model<N, S>,
+{
+    Error::IntersectionSliding {
+        surfaces: surfaces
+            .iter()
+            .map(|&s| crate::error::SurfaceRef::of(probe.model, s))
+            .collect(),
+        reason,
+        at: at(probe.model, t, &Motion::Held(held), x),
+    }
 }
 
 /// The equivalent control `u` of the held switches at `(t, x)` and the velocity
 /// `v = f(σ_A = u)`: on a field affine in the held signs, `f₀ + Σᵢ uᵢ gᵢ` in one evaluation.
+/// Returns `v` and the exit value `minᵢ (1 − |uᵢ|)`.
 ///
 /// `u` comes from `q + M u = 0` with `M` from a kept factorisation, refined by the residual
 /// `r = dh_A/dt|v` (one field and `k` rates each): `u ← u − M⁻¹ r`, until every `|rⱼ|` is
@@ -281,71 +370,62 @@ where
 /// motion: within a few). Where three refinements do not reach it, `M` is computed afresh at
 /// `(t, x)` (`k + 1` fields) and the refinement repeated; its last iterate is taken when its
 /// residual is within `√ε` of those terms (the rates' rounding may exceed the tight bound),
-/// and otherwise the field is not affine in the held signs there: an error. Per stage on a constant `M`: two fields, `2k` rates
-/// and two solves with `M`'s factors (diagonal: `O(k)`).
+/// and otherwise the field is not affine in the held signs there: an error. Per stage on a
+/// constant `M`: two fields, `2k` rates and two solves with `M`'s factors (diagonal: `O(k)`),
+/// in the kept factorisation's room (no allocation).
 pub(crate) fn held_point<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
     t: f64,
     x: &State<N>,
-) -> Result<(State<N>, DVector<f64>, State<N>), Fault>
+) -> Result<(State<N>, f64), Fault>
 where
     Md: Model<N, S>,
 {
-    let surfaces: Vec<usize> = held.surfaces().collect();
-    let base = signs(probe.model, held.mode, &surfaces);
+    let mut base = signs(probe.model, held.mode, &[]);
+    for s in held.surfaces() {
+        base[s] = 0.0;
+    }
     let f0 = field_with(probe, held.mode, t, x, &base)?;
-    let q = rates(probe, held.mode, &surfaces, t, x, &f0)?;
+    let mut kept = kept_factor(probe, held, t, x)?;
     for fresh in [false, true] {
-        if !factor(probe, held, &surfaces, t, x, fresh)? {
-            break;
+        if fresh {
+            kept = fresh_factor(probe, held, t, x)?;
         }
-        let Some(f) = probe.held.as_ref() else {
+        let Some(f) = kept.as_mut() else {
             break;
         };
-        let size = f.size();
-        let Some(mut u) = f.solve(&-&q) else {
-            continue;
-        };
-        for iteration in 0..4 {
-            let v = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &u))?;
-            let r = rates(probe, held.mode, &surfaces, t, x, &v)?;
-            let scale = q.amax() + size * (1.0 + u.amax());
-            // With `M` exact at the point, the last refinement is as good as rounding lets it;
-            // a residual above `√ε` of the terms then is a field not affine in the held signs
-            // here (affinity is checked where the motion begins only).
-            if r.amax() <= 256.0 * f64::EPSILON * scale {
-                return Ok((v, u, f0));
+        let mut q = std::mem::replace(&mut f.scratch.q, DVector::zeros(0));
+        let rated = rates_into(probe, (held.mode, &f.surfaces), (t, x, &f0), &mut q);
+        f.scratch.q = q;
+        rated?;
+        match refine(probe, held, (t, x), &base, f, fresh) {
+            Ok(Some(v)) => {
+                let exit = f
+                    .scratch
+                    .u
+                    .iter()
+                    .map(|u| 1.0 - u.abs())
+                    .fold(f64::INFINITY, f64::min);
+                probe.held = kept;
+                return Ok((v, exit));
             }
-            if fresh && iteration == 3 {
-                if r.amax() <= f64::EPSILON.sqrt() * scale {
-                    return Ok((v, u, f0));
-                }
-                return Err(Fault::from(Error::IntersectionSliding {
-                    surfaces: surfaces
-                        .iter()
-                        .map(|&s| crate::error::SurfaceRef::of(probe.model, s))
-                        .collect(),
-                    reason: "no control keeps the state on the held switches: the field is not \
-                             affine in their signs here",
-                    at: at(probe.model, t, &Motion::Held(held), x),
-                }));
+            Ok(None) => {}
+            Err(e) => {
+                probe.held = kept;
+                return Err(e);
             }
-            let Some(du) = probe.held.as_ref().and_then(|f| f.solve(&r)) else {
-                break;
-            };
-            u -= du;
         }
     }
-    Err(Fault::from(Error::IntersectionSliding {
-        surfaces: surfaces
-            .iter()
-            .map(|&s| crate::error::SurfaceRef::of(probe.model, s))
-            .collect(),
-        reason: "the switches' gains on the intersection are singular: no control keeps the \
-                 state on all of them",
-        at: at(probe.model, t, &Motion::Held(held), x),
-    }))
+    let surfaces: Vec<usize> = held.surfaces().collect();
+    probe.held = kept;
+    Err(Fault::from(intersection_error(
+        probe,
+        &surfaces,
+        "the switches' gains on the intersection are singular: no control keeps the state on \
+         all of them",
+        (held, t, x),
+    )))
 }
 
 /// The velocity of sliding on the held switches at `(t, x)` and its exit values: the first is
@@ -360,12 +440,9 @@ pub(crate) fn held_eval<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let (v, u, _) = held_point(probe, held, t, x)?;
+    let (v, exit) = held_point(probe, held, t, x)?;
     let mut exits = [f64::INFINITY; 2 * MAX_SURFACES];
-    exits[0] = u
-        .iter()
-        .map(|u| 1.0 - u.abs())
-        .fold(f64::INFINITY, f64::min);
+    exits[0] = exit;
     Ok((v, exits))
 }
 
@@ -384,11 +461,12 @@ pub(crate) fn onto_held<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let surfaces: Vec<usize> = held.surfaces().collect();
-    if !factor(probe, held, &surfaces, t, x, false)? {
+    let Some(kept) = kept_factor(probe, held, t, x)? else {
         return Ok(None);
-    }
-    let Some(c) = probe.held.as_ref().and_then(|f| f.solve(h)) else {
+    };
+    let c = kept.solve(h);
+    let surfaces = probe.held.insert(kept).surfaces.clone();
+    let Some(c) = c else {
         return Ok(None);
     };
     let base = signs(probe.model, held.mode, &surfaces);
