@@ -387,18 +387,44 @@ where
         base[s] = 0.0;
     }
     let f0 = field_with(probe, held.mode, t, x, &base)?;
-    let mut kept = kept_factor(probe, held, t, x)?;
+    // `q`, the rates along `f₀`, once, before any factorisation is computed; into the kept
+    // factorisation's room where it serves.
+    let mut kept = match probe.held.take() {
+        Some(mut f) if f.is_for(&held) => {
+            let rated = rates_into(
+                probe,
+                (held.mode, &f.surfaces),
+                (t, x, &f0),
+                &mut f.scratch.q,
+            );
+            if let Err(e) = rated {
+                probe.held = Some(f);
+                return Err(e);
+            }
+            Some(f)
+        }
+        _ => {
+            let surfaces: Vec<usize> = held.surfaces().collect();
+            let mut q = DVector::zeros(surfaces.len());
+            rates_into(probe, (held.mode, &surfaces), (t, x, &f0), &mut q)?;
+            let mut f = fresh_factor(probe, held, t, x)?;
+            if let Some(f) = f.as_mut() {
+                f.scratch.q.copy_from(&q);
+            }
+            f
+        }
+    };
     for fresh in [false, true] {
         if fresh {
+            let q = kept.as_ref().map(|f| f.scratch.q.clone());
             kept = fresh_factor(probe, held, t, x)?;
+            if let (Some(f), Some(q)) = (kept.as_mut(), q) {
+                f.scratch.q.copy_from(&q);
+            }
         }
         let Some(f) = kept.as_mut() else {
             break;
         };
-        let mut q = std::mem::replace(&mut f.scratch.q, DVector::zeros(0));
-        let rated = rates_into(probe, (held.mode, &f.surfaces), (t, x, &f0), &mut q);
-        f.scratch.q = q;
-        rated?;
         match refine(probe, held, (t, x), &base, f, fresh) {
             Ok(Some(v)) => {
                 let exit = f

@@ -107,15 +107,21 @@ fn atom(e: &Node, m: &mut Monomial) {
     });
 }
 
+/// The keys of `m`'s atoms, sorted: equal for products of the same atoms (whose texts may
+/// sort differently).
+fn sorted_keys(m: &Monomial) -> Vec<&str> {
+    let mut keys: Vec<&str> = m.atoms.iter().map(|a| a.key.as_str()).collect();
+    keys.sort_unstable();
+    keys
+}
+
 /// The monomials with equal atoms added up (coefficients in `f64`, at expansion time), those
 /// whose coefficients cancel dropped.
 fn combine(monomials: Vec<Monomial>) -> Vec<Monomial> {
     let mut out: Vec<Monomial> = Vec::new();
     for m in monomials {
-        let same = |o: &Monomial| {
-            o.atoms.len() == m.atoms.len()
-                && o.atoms.iter().zip(&m.atoms).all(|(a, b)| a.key == b.key)
-        };
+        let keys = sorted_keys(&m);
+        let same = |o: &Monomial| o.atoms.len() == m.atoms.len() && sorted_keys(o) == keys;
         match out.iter_mut().find(|o| same(o)) {
             Some(o) => o.coefficient += m.coefficient,
             None => out.push(m),
@@ -197,6 +203,11 @@ mod tests {
             Vec::<String>::new()
         );
         assert_eq!(cross("(2.0) * x", "y", "y", "x"), ["(3.0*x*y)"]);
+        // Atoms equal by key whose texts sort differently combine.
+        assert_eq!(
+            cross("(b + a) * (a + c)", "1.0", "(a + b) * (a + c)", "-1.0"),
+            Vec::<String>::new()
+        );
         // A minus inside nested parentheses counts: −a x + a x = 0, not 2 a x.
         assert_eq!(
             cross("x * (((-a)))", "1.0", "a * x", "1.0"),
