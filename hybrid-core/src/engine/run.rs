@@ -131,12 +131,16 @@ where
         return false;
     }
     let delta = |k: usize| 1e-3 * (1.0 + x0[k].abs()) * (1.0 + 0.618 * k as f64);
+    // One copy of the state, moved along each axis and back: a copy per probe costs `O(N²)`
+    // per surface, which dominated runs of large models starting on many surfaces.
+    let mut x = *x0;
     let axes = (0..N).all(|k| {
-        [delta(k), -delta(k)].iter().all(|&d| {
-            let mut x = *x0;
-            x[k] += d;
+        let zero = [delta(k), -delta(k)].iter().all(|&d| {
+            x[k] = x0[k] + d;
             model.surface(i, t0, &x) == 0.0
-        })
+        });
+        x[k] = x0[k];
+        zero
     });
     // Thue–Morse signs: +1 where k has an even number of set bits.
     let sign = |k: usize| {
