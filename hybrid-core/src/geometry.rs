@@ -7,6 +7,7 @@ use crate::error::{Error, Fault};
 use crate::eval::{non_finite_surface, Probe};
 use crate::model::{time_scale, Direction, Model, State, EPS_CBRT, EPS_QUARTER};
 use crate::motion::Motion;
+use crate::stepper::scaled_norm;
 
 /// The time step `τ = ε^{1/4} min(1, (1+‖x‖∞)/(1+‖f‖∞))` of the differences of a rate along
 /// a field `f` at `x`: a time of the field's own scale, at most `ε^{1/4}` (so that a geometry
@@ -302,4 +303,27 @@ where
         .max(m2.abs())
         .max(1.0 + x.amax());
     (r1, (r1 - r2).abs() + 4.0 * f64::EPSILON * scale / delta)
+}
+
+/// Up to two Newton steps `x ← x + dx` onto a motion's surfaces, `step` giving `dx` at `x`
+/// (`None`: on them already, or no step); a step whose correction is at most a thousandth of
+/// the tolerance (the scaled norm with `(atol, rtol)`) is not taken, and ends the iteration.
+/// Says whether `x` moved.
+pub(crate) fn newton_onto<const N: usize>(
+    x: &mut State<N>,
+    (atol, rtol): (f64, f64),
+    mut step: impl FnMut(&State<N>) -> Result<Option<State<N>>, Fault>,
+) -> Result<bool, Fault> {
+    let mut moved = false;
+    for _ in 0..2 {
+        let Some(dx) = step(x)? else {
+            break;
+        };
+        if scaled_norm(&dx, x, x, atol, rtol, N) <= 1e-3 {
+            break;
+        }
+        *x += dx;
+        moved = true;
+    }
+    Ok(moved)
 }

@@ -40,9 +40,10 @@
 use crate::error::{Error, Fault};
 use crate::eval::{all_finite, at, Probe};
 use crate::factor::HeldFactor;
+use crate::geometry::newton_onto;
 use crate::model::{Model, State};
 use crate::motion::{Exits, Held, Motion, MAX_SURFACES};
-use crate::stepper::{scaled_norm, Rhs};
+use crate::stepper::Rhs;
 use nalgebra::{DMatrix, DVector};
 
 /// The most switches whose solutions [`decide`] enumerates (`3ᵏ` classifications).
@@ -133,18 +134,17 @@ where
     let mut s = signs(probe.model, mode, surfaces);
     let f0 = field_with(probe, mode, t, x, &s)?;
     let mut q = DVector::zeros(k);
-    for (qj, &j) in q.iter_mut().zip(surfaces) {
-        *qj = probe.rate(mode, j, t, x, &f0)?;
-    }
+    rates_into(probe, (mode, surfaces), (t, x, &f0), &mut q)?;
     let mut g = Vec::with_capacity(k);
     let mut m = DMatrix::zeros(k, k);
+    let mut column = DVector::zeros(k);
     for (c, &i) in surfaces.iter().enumerate() {
         s[i] = 1.0;
         let fi = field_with(probe, mode, t, x, &s)?;
         s[i] = 0.0;
-        for (r, &j) in surfaces.iter().enumerate() {
-            m[(r, c)] = probe.rate(mode, j, t, x, &fi)? - q[r];
-        }
+        rates_into(probe, (mode, surfaces), (t, x, &fi), &mut column)?;
+        column -= &q;
+        m.set_column(c, &column);
         g.push(fi - f0);
     }
     Ok(Gains {
@@ -692,32 +692,24 @@ pub(crate) fn project_held<Md, const N: usize, const S: usize>(
     held: Held<Md::Mode>,
     t: f64,
     x: &mut State<N>,
-    (atol, rtol): (f64, f64),
+    scale: (f64, f64),
 ) -> Result<bool, Fault>
 where
     Md: Model<N, S>,
 {
     let motion = Motion::Held(held);
     let surfaces: Vec<usize> = held.surfaces().collect();
-    let mut moved = false;
-    for _ in 0..2 {
+    newton_onto(x, scale, |x| {
         let mut h = DVector::zeros(surfaces.len());
         for (hj, &s) in h.iter_mut().zip(&surfaces) {
             *hj = probe.surface(&motion, s, t, x)?;
         }
         if h.iter().all(|&v| v == 0.0) {
-            break;
+            return Ok(None);
         }
-        let Some(dx) = onto_held(probe, held, t, x, &h)? else {
-            break;
-        };
-        if !dx.iter().all(|v| v.is_finite()) || scaled_norm(&dx, x, x, atol, rtol, N) <= 1e-3 {
-            break;
-        }
-        *x += dx;
-        moved = true;
-    }
-    Ok(moved)
+        let dx = onto_held(probe, held, t, x, &h)?;
+        Ok(dx.filter(|dx| dx.iter().all(|v| v.is_finite())))
+    })
 }
 
 #[cfg(test)]

@@ -36,12 +36,12 @@
 
 use crate::error::{At, Error, Fault, SurfaceRef};
 use crate::eval::{at, Probe};
-use crate::geometry::gradient;
+use crate::geometry::{gradient, newton_onto};
 use crate::model::{Model, State};
 use crate::motion::Intersection;
 use crate::motion::Motion;
 use crate::motion::{corner_side, Exits, CORNERS, MAX_SURFACES};
-use crate::stepper::{scaled_norm, Rhs};
+use crate::stepper::Rhs;
 
 /// The exit function of a fold on two surfaces: after `λ₀, 1 − λ₀, λ₁, 1 − λ₁` comes the
 /// scaled discriminant `δ` (module docs).
@@ -569,36 +569,27 @@ pub(crate) fn onto_intersection<Md, const N: usize, const S: usize>(
     on: Intersection<Md::Mode>,
     t: f64,
     x: &mut State<N>,
-    (atol, rtol): (f64, f64),
+    scale: (f64, f64),
 ) -> Result<bool, Fault>
 where
     Md: Model<N, S>,
 {
     let motion = Motion::Intersection(on);
     let surfaces = on.surfaces();
-    let mut moved = false;
-    for _ in 0..2 {
+    newton_onto(x, scale, |x| {
         let mut h = [0.0; MAX_SURFACES];
         for (hj, &s) in h.iter_mut().zip(surfaces) {
             *hj = probe.surface(&motion, s, t, x)?;
         }
         if h.iter().all(|&v| v == 0.0) {
-            break;
+            return Ok(None);
         }
         let mut g = [State::<N>::zeros(); MAX_SURFACES];
         for (gj, &s) in g.iter_mut().zip(surfaces) {
             *gj = gradient(probe, s, t, x);
         }
-        let Some(dx) = onto_surfaces(&g[..surfaces.len()], &h) else {
-            break;
-        };
-        if scaled_norm(&dx, x, x, atol, rtol, N) <= 1e-3 {
-            break;
-        }
-        *x += dx;
-        moved = true;
-    }
-    Ok(moved)
+        Ok(onto_surfaces(&g[..surfaces.len()], &h))
+    })
 }
 
 #[cfg(test)]
