@@ -7,13 +7,17 @@
 //! * `chain/k`: `2k` masses on a belt, the even ones stuck by their contacts for 10 time
 //!   units while the odd ones oscillate between them (`4k` states, `k` held);
 //! * `chain_reduced/k`: the same motion as the `2k`-state ODE of the odd masses alone, the
-//!   stuck ones riding the belt in closed form, by the same stepper at the same tolerance.
+//!   stuck ones riding the belt in closed form, by the same stepper at the same tolerance;
+//! * `chain_by_hand/k`: the same motion in the chain's own `4k` states, the equivalent
+//!   control written out by hand (the stuck masses' `vᵢ' = 0`), one smooth mode: the cost of
+//!   the dimension without that of the sliding machinery.
 //!
-//! `cargo bench --bench switches`; it prints the steps per run, and BENCHMARKS.md divides.
+//! `cargo bench --bench switches`; it prints the steps and evaluations per run, and
+//! BENCHMARKS.md divides.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use hybrid::{simulate, Options, State};
-use hybrid_models::switches::{Chain, ChainReduced, Relays, Sides};
+use hybrid_models::switches::{Chain, ChainHeld, ChainReduced, Relays, Sides};
 use std::hint::black_box;
 
 type Group<'a> = criterion::BenchmarkGroup<'a, criterion::measurement::WallTime>;
@@ -76,14 +80,32 @@ fn chain<const K: usize, const N: usize, const R: usize>(g: &mut Group<'_>) {
         assert!((a - b).abs() < 1e-6, "k = {K}: {a} vs {b}");
     }
     println!(
-        "chain k = {K}: {} steps, reduced {} steps",
-        traj.stats.steps_accepted, limit.stats.steps_accepted
+        "chain k = {K}: {} steps, {} fields, {} surface values and rates; reduced {} steps, {} fields",
+        traj.stats.steps_accepted,
+        traj.stats.field_evaluations,
+        traj.stats.surface_evaluations,
+        limit.stats.steps_accepted,
+        limit.stats.field_evaluations
     );
     g.bench_with_input(BenchmarkId::new("chain", K), &K, |b, _| {
         b.iter(|| black_box(run()))
     });
     g.bench_with_input(BenchmarkId::new("chain_reduced", K), &K, |b, _| {
         b.iter(|| black_box(run_reduced()))
+    });
+    let by_hand = ChainHeld::<K, N> { k: c.k, kw: c.kw };
+    let run_by_hand = || simulate(&by_hand, (), 0.0, x0, 10.0, &opts);
+    let hand = run_by_hand().unwrap();
+    for i in 0..N {
+        let (a, b) = (traj.last.x[i], hand.last.x[i]);
+        assert!((a - b).abs() < 1e-6, "k = {K}, state {i}: {a} vs {b}");
+    }
+    println!(
+        "chain k = {K}: held field by hand {} steps",
+        hand.stats.steps_accepted
+    );
+    g.bench_with_input(BenchmarkId::new("chain_by_hand", K), &K, |b, _| {
+        b.iter(|| black_box(run_by_hand()))
     });
 }
 

@@ -57,6 +57,13 @@ pub(crate) fn all_finite<const N: usize, const E: usize>(v: &State<N>, extra: [f
     zero == 0.0
 }
 
+/// `maxᵢ |vᵢ|` (0 for none), over a slice: nalgebra's iterators over a dynamic vector step
+/// through its strides element by element, several times the cost in the held motion's loops.
+#[inline]
+pub(crate) fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
 /// The error of a non-finite value or rate of `surface` (cold: out of the step loop).
 #[cold]
 #[inline(never)]

@@ -22,10 +22,9 @@ pub(crate) struct HeldFactor {
     pub scratch: Scratch,
 }
 
-/// A stage's vectors of `k` entries: the rates `q` along `f₀`, the control `u`, the residual
-/// `r` of the tangency.
+/// A stage's vectors of `k` entries: the control `u` (the last stage's, the predictor of the
+/// next), the residual `r` of the tangency.
 pub(crate) struct Scratch {
-    pub q: DVector<f64>,
     pub u: DVector<f64>,
     pub r: DVector<f64>,
 }
@@ -42,12 +41,14 @@ impl Factored {
     pub(crate) fn solve_in_place(&self, b: &mut DVector<f64>) -> bool {
         let solved = match self {
             Factored::Diagonal(d) => {
-                b.component_div_assign(d);
+                for (b, d) in b.as_mut_slice().iter_mut().zip(d.as_slice()) {
+                    *b /= d;
+                }
                 true
             }
             Factored::Lu(lu) => lu.solve_mut(b),
         };
-        solved && b.iter().all(|v| v.is_finite())
+        solved && b.as_slice().iter().all(|v| v.is_finite())
     }
 }
 
@@ -75,7 +76,6 @@ impl HeldFactor {
             m: factored,
             size: m.amax(),
             scratch: Scratch {
-                q: DVector::zeros(k),
                 u: DVector::zeros(k),
                 r: DVector::zeros(k),
             },

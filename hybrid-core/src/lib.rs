@@ -45,9 +45,12 @@
 //! index below [`MAX_HELD`]) with Utkin's **equivalent control**: `u` solves `q + M u = 0`,
 //! `qⱼ = dhⱼ/dt|f₀`, `Mⱼᵢ = ∇hⱼ · gᵢ`, and the velocity is the field with the held signs at
 //! `u` ([`Model::field_with_signs`]). `M` is kept factorised from stage to stage and checked
-//! by the residual of the tangency it gives: a stage on a constant `M` costs two fields, `2k`
-//! rates and two solves (`O(k)` where `M` is diagonal). A switch is left where its `uᵢ`
-//! reaches `±1`, to that side.
+//! by the residual of the tangency it gives: a stage evaluates the field at the last stage's
+//! control, corrects the control by a solve with `M` and the velocity by the field's
+//! derivative in the signs ([`Model::field_sign_derivative`], which `model!` generates: the
+//! terms a sign enters only), so on a constant `M` it costs one field, one such derivative,
+//! `2k` rates and one solve (`O(k)` where `M` is diagonal); a model without the derivative
+//! pays a second field instead. A switch is left where its `uᵢ` reaches `±1`, to that side.
 //!
 //! Switches are held on up to three surfaces by the intersection construction above (the
 //! multilinear field, which on sign-affine fields is the same motion); where a fourth switch

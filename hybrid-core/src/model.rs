@@ -350,6 +350,34 @@ pub trait Model<const N: usize, const S: usize> {
         None
     }
 
+    /// The change of [`Model::field_with_signs`] for a change `dsigns` of the signs at
+    /// `signs`, its derivative in that direction:
+    ///
+    /// ```text
+    /// Σᵢ dσᵢ ∂f/∂σᵢ (t, x, σ),   for a field affine in the signs  Σᵢ dσᵢ gᵢ,
+    /// ```
+    ///
+    /// which is `field_with_signs(signs + dsigns) − field_with_signs(signs)` where the field is
+    /// affine in the signs `dsigns` changes. `None` (the default) where the model does not
+    /// provide it: the engine then evaluates the field again. `model!` generates it by
+    /// differentiating the modes' expressions in their `sign(..)`s (`gᵢ` is the coefficient of
+    /// `sign(hᵢ)`), so that it costs only the terms a sign enters.
+    ///
+    /// The engine calls it while sliding on several switches (`Motion::Held`): to correct the
+    /// velocity for a new equivalent control, and for the Newton step back onto the switches.
+    /// It is not counted in [`crate::Stats::field_evaluations`].
+    fn field_sign_derivative(
+        &self,
+        mode: Self::Mode,
+        t: f64,
+        x: &State<N>,
+        signs: &[f64; S],
+        dsigns: &[f64; S],
+    ) -> Option<State<N>> {
+        let _ = (mode, t, x, signs, dsigns);
+        None
+    }
+
     /// Which crossings of surface `i` are events while in `mode`.
     fn watch(&self, mode: Self::Mode, i: usize) -> Watch;
 

@@ -239,6 +239,34 @@ impl ::hybrid::Model<1usize, 1usize> for Relay {
             _ => f64::NAN,
         }
     }
+    /// `Σᵢ dσᵢ ∂f/∂σᵢ`, the field's derivative in the signs of the switches,
+    /// differentiated by the macro (`None`, the field again, for modes beyond it).
+    #[allow(unused_variables, unused_parens, unreachable_patterns, clippy::all)]
+    fn field_sign_derivative(
+        &self,
+        __mode: RelaySwitched,
+        t: f64,
+        __x: &::hybrid::State<1usize>,
+        __signs: &[f64; 1usize],
+        __dsigns: &[f64; 1usize],
+    ) -> ::core::option::Option<::hybrid::State<1usize>> {
+        let a: f64 = self.a;
+        let x: f64 = __x[0usize];
+        let __hybrid_switched: RelaySwitched = __mode;
+        let __mode: RelayMode = __hybrid_switched.mode;
+        let __hybrid_t: f64 = t;
+        let __hybrid_sign_s: f64 = __signs[0usize];
+        let __hybrid_dsign_s: f64 = __dsigns[0usize];
+        match __mode {
+            RelayMode::On => {
+                let __hybrid_g0: f64 = (-(__hybrid_dsign_s));
+                ::core::option::Option::Some(
+                    ::hybrid::State::<1usize>::from([__hybrid_g0]),
+                )
+            }
+            _ => ::core::option::Option::None,
+        }
+    }
     #[inline]
     fn watch(&self, __mode: RelaySwitched, __surface: usize) -> ::hybrid::Watch {
         match __surface {

@@ -89,6 +89,17 @@ impl<const K: usize> Model<K, K> for Relays<K> {
         Some(self.drifts(|i| signs[i], t))
     }
 
+    fn field_sign_derivative(
+        &self,
+        _mode: Sides,
+        _t: f64,
+        _x: &State<K>,
+        _signs: &[f64; K],
+        dsigns: &[f64; K],
+    ) -> Option<State<K>> {
+        Some(State::<K>::from_fn(|i, _| -dsigns[i]))
+    }
+
     fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
         Some(mode.side(i))
     }
@@ -194,6 +205,25 @@ impl<const K: usize, const N: usize> Model<N, K> for Chain<K, N> {
         Some(self.chain_field(x, |i| signs[i]))
     }
 
+    fn field_sign_derivative(
+        &self,
+        _mode: Sides,
+        _t: f64,
+        _x: &State<N>,
+        _signs: &[f64; K],
+        dsigns: &[f64; K],
+    ) -> Option<State<N>> {
+        let m = N / 2;
+        let stride = m / K;
+        Some(State::<N>::from_fn(|r, _| {
+            if r >= m && (r - m).is_multiple_of(stride) {
+                -self.fs * dsigns[(r - m) / stride]
+            } else {
+                0.0
+            }
+        }))
+    }
+
     fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
         Some(mode.side(i))
     }
@@ -277,6 +307,61 @@ impl<const K: usize, const R: usize> Model<R, 0> for ChainReduced<K, R> {
         _t: f64,
         _x: &State<R>,
     ) -> Transition<(), R> {
+        Transition::None
+    }
+}
+
+/// A [`Chain`] whose contacts all stick, in the chain's own coordinates: the equivalent
+/// control written out by hand, so the contact masses' velocities stay at the belt's
+/// (`vᵢ' = 0`) and the others move under the springs. The same `N` states as the chain, with
+/// no switches: the limit of the engine's held motion without its machinery.
+pub struct ChainHeld<const K: usize, const N: usize> {
+    /// Spring between neighbours.
+    pub k: f64,
+    /// Spring to the wall.
+    pub kw: f64,
+}
+
+impl<const K: usize, const N: usize> Model<N, 0> for ChainHeld<K, N> {
+    type Mode = ();
+
+    fn field(&self, _mode: (), _t: f64, x: &State<N>) -> State<N> {
+        let chain = Chain::<K, N> {
+            k: self.k,
+            kw: self.kw,
+            fs: 0.0,
+            vb: 0.0,
+        };
+        let m = N / 2;
+        let stride = m / K;
+        let pos = &x.as_slice()[..m];
+        State::<N>::from_fn(|r, _| {
+            if r < m {
+                x[m + r]
+            } else if (r - m).is_multiple_of(stride) {
+                0.0
+            } else {
+                chain.spring(r - m, pos)
+            }
+        })
+    }
+
+    fn surface(&self, _i: usize, _t: f64, _x: &State<N>) -> f64 {
+        f64::NAN
+    }
+
+    fn watch(&self, _mode: (), _i: usize) -> Watch {
+        Watch::Ignore
+    }
+
+    fn transition(
+        &self,
+        _mode: (),
+        _i: usize,
+        _d: Direction,
+        _t: f64,
+        _x: &State<N>,
+    ) -> Transition<(), N> {
         Transition::None
     }
 }

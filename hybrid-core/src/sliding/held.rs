@@ -38,7 +38,7 @@
 //! the search reaches (see the crate docs).
 
 use crate::error::{Error, Fault};
-use crate::eval::{all_finite, at, Probe};
+use crate::eval::{all_finite, at, max_abs, Probe};
 use crate::factor::HeldFactor;
 use crate::geometry::newton_onto;
 use crate::model::{Model, State};
@@ -225,7 +225,7 @@ fn with_controls<const S: usize>(
     u: &DVector<f64>,
 ) -> [f64; S] {
     let mut s = *base;
-    for (&i, &v) in surfaces.iter().zip(u.iter()) {
+    for (&i, &v) in surfaces.iter().zip(u.as_slice()) {
         s[i] = v;
     }
     s
@@ -241,7 +241,7 @@ fn rates_into<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    for (rj, &j) in r.iter_mut().zip(surfaces) {
+    for (rj, &j) in r.as_mut_slice().iter_mut().zip(surfaces) {
         *rj = probe.rate(mode, j, t, x, f)?;
     }
     Ok(())
@@ -281,10 +281,40 @@ where
     }
 }
 
+/// The field of `mode` at `(t, x)` moved from the signs `signs` by `dsigns` (nonzero on
+/// `surfaces` only, by `−δ` there), from `v` there: `v + Σᵢ dσᵢ gᵢ` by the model's
+/// [`Model::field_sign_derivative`] where it gives one, else the field at the new signs.
+fn moved<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    (mode, surfaces): (Md::Mode, &[usize]),
+    (t, x): (f64, &State<N>),
+    signs: &mut [f64; S],
+    (v, delta): (State<N>, &DVector<f64>),
+) -> Result<State<N>, Fault>
+where
+    Md: Model<N, S>,
+{
+    let mut dsigns = [0.0; S];
+    for (&i, &d) in surfaces.iter().zip(delta.as_slice()) {
+        dsigns[i] = -d;
+    }
+    let change = probe
+        .model
+        .field_sign_derivative(mode, t, x, signs, &dsigns);
+    for (&i, &d) in surfaces.iter().zip(delta.as_slice()) {
+        signs[i] -= d;
+    }
+    match change {
+        Some(dv) if all_finite(&dv, []) => Ok(v + dv),
+        _ => field_with(probe, mode, t, x, signs),
+    }
+}
+
 /// The velocity `v = f(σ_A = u)` of the held switches at `(t, x)` with the equivalent control
-/// `u` (left in the factorisation's scratch), or `None` where the factorisation's `u` does not
-/// converge (or `M` is singular). `Err` where the fresh factorisation's refinement leaves a
-/// residual above `√ε`: the field is not affine in the held signs there.
+/// `u`, from the control left in the factorisation's scratch (the last stage's) as the
+/// predictor; `u` is left there. `None` where `u` does not converge (or `M` is singular).
+/// `Err` where the fresh factorisation's refinement leaves a residual above `√ε`: the field is
+/// not affine in the held signs there.
 fn refine<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
@@ -303,24 +333,23 @@ where
         scratch,
         ..
     } = f;
-    let (u, r, q) = (&mut scratch.u, &mut scratch.r, &scratch.q);
-    u.copy_from(q);
-    u.neg_mut();
-    if !m.solve_in_place(u) {
-        return Ok(None);
-    }
+    let (u, r) = (&mut scratch.u, &mut scratch.r);
+    let mut signs = with_controls(base, surfaces, u);
+    let mut v = field_with(probe, held.mode, t, x, &signs)?;
+    rates_into(probe, (held.mode, surfaces), (t, x, &v), r)?;
+    // The terms of the tangency `q + M u`: `q = r − M u` at the predictor.
+    let terms = max_abs(r.as_slice()) + *size * (1.0 + max_abs(u.as_slice()));
     for iteration in 0..4 {
-        let v = field_with(probe, held.mode, t, x, &with_controls(base, surfaces, u))?;
-        rates_into(probe, (held.mode, surfaces), (t, x, &v), r)?;
-        let scale = q.amax() + *size * (1.0 + u.amax());
+        let scale = terms + *size * max_abs(u.as_slice());
+        let residual = max_abs(r.as_slice());
         // With `M` exact at the point, the last refinement is as good as rounding lets it; a
         // residual above `√ε` of the terms then is a field not affine in the held signs here
         // (affinity is checked where the motion begins only).
-        if r.amax() <= 256.0 * f64::EPSILON * scale {
+        if residual <= 256.0 * f64::EPSILON * scale {
             return Ok(Some(v));
         }
         if fresh && iteration == 3 {
-            if r.amax() <= f64::EPSILON.sqrt() * scale {
+            if residual <= f64::EPSILON.sqrt() * scale {
                 return Ok(Some(v));
             }
             return Err(Fault::from(intersection_error(
@@ -331,10 +360,12 @@ where
                 (held, t, x),
             )));
         }
-        if !m.solve_in_place(r) {
+        if iteration == 3 || !m.solve_in_place(r) {
             return Ok(None);
         }
         *u -= &*r;
+        v = moved(probe, (held.mode, surfaces), (t, x), &mut signs, (v, r))?;
+        rates_into(probe, (held.mode, surfaces), (t, x, &v), r)?;
     }
     Ok(None)
 }
@@ -361,18 +392,21 @@ where
 }
 
 /// The equivalent control `u` of the held switches at `(t, x)` and the velocity
-/// `v = f(σ_A = u)`: on a field affine in the held signs, `f₀ + Σᵢ uᵢ gᵢ` in one evaluation.
-/// Returns `v` and the exit value `minᵢ (1 − |uᵢ|)`.
+/// `v = f(σ_A = u)`: on a field affine in the held signs, `f₀ + Σᵢ uᵢ gᵢ`. Returns `v` and the
+/// exit value `minᵢ (1 − |uᵢ|)`.
 ///
-/// `u` comes from `q + M u = 0` with `M` from a kept factorisation, refined by the residual
-/// `r = dh_A/dt|v` (one field and `k` rates each): `u ← u − M⁻¹ r`, until every `|rⱼ|` is
-/// at most `256 ε (‖q‖∞ + ‖M‖∞ (1 + ‖u‖∞))` (`M` exact: at once; `M` varying along the
-/// motion: within a few). Where three refinements do not reach it, `M` is computed afresh at
-/// `(t, x)` (`k + 1` fields) and the refinement repeated; its last iterate is taken when its
-/// residual is within `√ε` of those terms (the rates' rounding may exceed the tight bound),
-/// and otherwise the field is not affine in the held signs there: an error. Per stage on a
-/// constant `M`: two fields, `2k` rates and two solves with `M`'s factors (diagonal: `O(k)`),
-/// in the kept factorisation's room (no allocation).
+/// From the last stage's control `u₀` (zero where the motion begins), `v = f(σ_A = u₀)` and
+/// its rates `r = dh_A/dt|v = q + M u₀` (one field and `k` rates); while the residual is above
+/// `256 ε (‖q‖∞ + ‖M‖∞ (1 + ‖u‖∞))`, `u ← u − δ`, `M δ = r`, with `M` from a kept
+/// factorisation, `v` moved by `−Σᵢ δᵢ gᵢ` ([`Model::field_sign_derivative`], or the field
+/// again where the model does not give it) and its rates taken again (`M` exact: one
+/// correction; `M` varying along the motion: a few). Where three corrections do not reach it,
+/// `M` is computed afresh at `(t, x)` (`k + 1` fields) and the refinement repeated from
+/// `u₀ = 0`; its last iterate is taken when its residual is within `√ε` of those terms (the
+/// rates' rounding may exceed the tight bound), and otherwise the field is not affine in the
+/// held signs there: an error. Per stage on a constant `M`: one field, one sign derivative,
+/// `2k` rates and one solve with `M`'s factors (diagonal: `O(k)`), in the kept
+/// factorisation's room (no allocation); one field and `k` rates where `u` has not changed.
 pub(crate) fn held_point<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     held: Held<Md::Mode>,
@@ -382,45 +416,11 @@ pub(crate) fn held_point<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let mut base = signs(probe.model, held.mode, &[]);
-    for s in held.surfaces() {
-        base[s] = 0.0;
-    }
-    let f0 = field_with(probe, held.mode, t, x, &base)?;
-    // `q`, the rates along `f₀`, once, before any factorisation is computed; into the kept
-    // factorisation's room where it serves.
-    let mut kept = match probe.held.take() {
-        Some(mut f) if f.is_for(&held) => {
-            let rated = rates_into(
-                probe,
-                (held.mode, &f.surfaces),
-                (t, x, &f0),
-                &mut f.scratch.q,
-            );
-            if let Err(e) = rated {
-                probe.held = Some(f);
-                return Err(e);
-            }
-            Some(f)
-        }
-        _ => {
-            let surfaces: Vec<usize> = held.surfaces().collect();
-            let mut q = DVector::zeros(surfaces.len());
-            rates_into(probe, (held.mode, &surfaces), (t, x, &f0), &mut q)?;
-            let mut f = fresh_factor(probe, held, t, x)?;
-            if let Some(f) = f.as_mut() {
-                f.scratch.q.copy_from(&q);
-            }
-            f
-        }
-    };
+    let base = signs(probe.model, held.mode, &[]);
+    let mut kept = kept_factor(probe, held, t, x)?;
     for fresh in [false, true] {
         if fresh {
-            let q = kept.as_ref().map(|f| f.scratch.q.clone());
             kept = fresh_factor(probe, held, t, x)?;
-            if let (Some(f), Some(q)) = (kept.as_mut(), q) {
-                f.scratch.q.copy_from(&q);
-            }
         }
         let Some(f) = kept.as_mut() else {
             break;
@@ -430,6 +430,7 @@ where
                 let exit = f
                     .scratch
                     .u
+                    .as_slice()
                     .iter()
                     .map(|u| 1.0 - u.abs())
                     .fold(f64::INFINITY, f64::min);
@@ -473,9 +474,10 @@ where
 }
 
 /// The Newton step that puts the state back on the held switches at `(t, x)`, where they
-/// are `h`: `−Σᵢ cᵢ gᵢ` with `M c = h` (it moves `hⱼ` by `−(M c)ⱼ = −hⱼ`), as
-/// `f(σ_A = c) − f₀` in one field evaluation, with the kept factorisation of `M` (or a fresh
-/// one). `None` where `M` is singular.
+/// are `h`: `−Σᵢ cᵢ gᵢ` with `M c = h` (it moves `hⱼ` by `−(M c)ⱼ = −hⱼ`), with the kept
+/// factorisation of `M` (or a fresh one): the model's sign derivative in the direction `−c`
+/// ([`Model::field_sign_derivative`]), or else `f(σ_A = 0) − f(σ_A = c)` in two field
+/// evaluations. `None` where `M` is singular.
 #[inline(never)]
 pub(crate) fn onto_held<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
@@ -496,6 +498,16 @@ where
         return Ok(None);
     };
     let base = signs(probe.model, held.mode, &surfaces);
+    let mut dsigns = [0.0; S];
+    for (&i, &ci) in surfaces.iter().zip(c.as_slice()) {
+        dsigns[i] = -ci;
+    }
+    if let Some(dx) = probe
+        .model
+        .field_sign_derivative(held.mode, t, x, &base, &dsigns)
+    {
+        return Ok(Some(dx));
+    }
     let f0 = field_with(probe, held.mode, t, x, &base)?;
     let fc = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &c))?;
     Ok(Some(f0 - fc))
@@ -708,7 +720,7 @@ where
             return Ok(None);
         }
         let dx = onto_held(probe, held, t, x, &h)?;
-        Ok(dx.filter(|dx| dx.iter().all(|v| v.is_finite())))
+        Ok(dx.filter(|dx| all_finite(dx, [])))
     })
 }
 

@@ -11,6 +11,7 @@ mod declarations;
 mod filippov;
 mod rate_derivative;
 mod regions;
+mod sign_derivative;
 mod switched;
 
 use self::contract::{field_arm, impact_arm, transition_arm, watch_arm, zeno_arm};
@@ -18,6 +19,7 @@ pub(crate) use self::declarations::declarations;
 use self::filippov::filippov_fn;
 use self::rate_derivative::rate_derivative_fn;
 use self::regions::region_fns;
+use self::sign_derivative::sign_derivative_fn;
 use crate::ast::*;
 use crate::check::Checked;
 use crate::symbolic::rate::{along_f, derivative_of, Deriv, Names};
@@ -230,6 +232,7 @@ pub fn expand(checked: &Checked) -> TokenStream {
         }
     };
     let rate_derivative = rate_derivative_fn(checked, &enum_name, &bind);
+    let sign_derivative = sign_derivative_fn(checked, &enum_name, &bind);
     let switch_watch = def.switches.iter().map(|s| quote! { #s });
     let switch_watch = quote! {
         match __surface {
@@ -374,6 +377,8 @@ pub fn expand(checked: &Checked) -> TokenStream {
             #surface_rate
 
             #rate_derivative
+
+            #sign_derivative
 
             #filippov
 

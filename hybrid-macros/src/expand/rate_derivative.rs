@@ -39,8 +39,33 @@ fn bound_name(pat: &Pat) -> Option<(&Ident, bool)> {
     }
 }
 
+/// The names a `let` binds with the expression each is bound to: a plain pattern
+/// ([`bound_name`]) with its whole value, or a tuple of them with a tuple of as many values
+/// (`let (a, b) = (x, y);`), each with whether its value is real. `None` for other patterns.
+pub(super) fn bound_names<'b>(
+    pat: &'b Pat,
+    expr: &'b Expr,
+) -> Option<Vec<(&'b Ident, bool, &'b Expr)>> {
+    if let (Pat::Tuple(p), Expr::Tuple(e)) = (pat, expr) {
+        if p.elems.len() != e.elems.len() {
+            return None;
+        }
+        return p
+            .elems
+            .iter()
+            .zip(&e.elems)
+            .map(|(p, e)| bound_name(p).map(|(name, real)| (name, real, e)))
+            .collect();
+    }
+    bound_name(pat).map(|(name, real)| vec![(name, real, expr)])
+}
+
 /// The binding `let name: f64 = d;` of a derivative, and the derivative as that name.
-fn bind_derivative(name: Ident, d: Option<Deriv>, stmts: &mut Vec<TokenStream>) -> Option<Deriv> {
+pub(super) fn bind_derivative(
+    name: Ident,
+    d: Option<Deriv>,
+    stmts: &mut Vec<TokenStream>,
+) -> Option<Deriv> {
     match d? {
         Deriv::Zero => Some(Deriv::Zero),
         Deriv::Expr(e) => {
@@ -66,19 +91,25 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
         let names = Names {
             states: &states,
             params: &params,
-            along: &along_w,
+            along: Some(&along_w),
             time: time.clone(),
+            signs: None,
             locals: &locals,
         };
         match item {
             BodyItem::Let(b) => {
                 // The derivative first: its tokens name what the right-hand side names, before
                 // the binding shadows it (`let v = v * v;`).
-                let (name, real) = bound_name(&b.pat)?;
-                let d = derivative_of(&b.expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
-                let d = bind_derivative(format_ident!("__hybrid_dl{}", k), d, &mut stmts);
+                let mut bound = Vec::new();
+                for (j, (name, real, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate()
+                {
+                    let d =
+                        derivative_of(expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
+                    let d = bind_derivative(format_ident!("__hybrid_dl{}_{}", k, j), d, &mut stmts);
+                    bound.push((name.clone(), d));
+                }
                 stmts.push(binding(b));
-                locals.push((name.clone(), d));
+                locals.extend(bound);
             }
             BodyItem::Derivative { expr, .. } => {
                 let i = *components.next()?;
@@ -114,8 +145,9 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
             let names = Names {
                 states: &states,
                 params: &params,
-                along: &along_w,
+                along: Some(&along_w),
                 time: time.clone(),
+                signs: None,
                 locals: &field_locals,
             };
             let d = match derivative_of(&rate, &names)? {

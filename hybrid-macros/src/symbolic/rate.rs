@@ -11,6 +11,7 @@
 use super::{Kind, Node, Op};
 use proc_macro2::TokenStream;
 use quote::quote;
+use syn::visit::Visit;
 use syn::{Expr, Ident};
 
 /// A derivative, with the common cases kept symbolic so the generated code stays small.
@@ -24,11 +25,16 @@ pub enum Deriv {
 pub struct Names<'a> {
     pub states: &'a [&'a Ident],
     pub params: &'a [&'a Ident],
-    /// `D xᵢ`, the direction's component `i` (`__f[i]` for a rate along `__f`).
-    pub along: &'a dyn Fn(usize) -> TokenStream,
+    /// `D xᵢ`, the direction's component `i` (`__f[i]` for a rate along `__f`); `None` when
+    /// the states are held (`D xᵢ = 0`).
+    pub along: Option<&'a dyn Fn(usize) -> TokenStream>,
     /// `D t`: `Some(1.0)` for a rate `dh/dt` along the flow, `None` when the time is held
     /// (`D t = 0`, the gradient part `∇h · f` alone).
     pub time: Option<TokenStream>,
+    /// `D sign(s)` of a switch, from the name that stands for `sign(s)`
+    /// ([`crate::switches::sign_ident`]); `None` when the signs are held (constant inside a
+    /// region: the rates of the flow).
+    pub signs: Option<&'a dyn Fn(&Ident) -> TokenStream>,
     /// Names bound by `let` in scope, innermost last, each with its derivative (`None`: one
     /// the differentiator could not form, which makes every expression naming it opaque).
     pub locals: &'a [(Ident, Option<Deriv>)],
@@ -36,7 +42,7 @@ pub struct Names<'a> {
 
 impl<'a> Names<'a> {
     /// The names of a surface expression (no locals), differentiated along `along` with the
-    /// time advancing at rate `time`.
+    /// time advancing at rate `time` and the signs held.
     pub fn of_surface(
         states: &'a [&'a Ident],
         params: &'a [&'a Ident],
@@ -46,11 +52,72 @@ impl<'a> Names<'a> {
         Names {
             states,
             params,
-            along,
+            along: Some(along),
             time,
+            signs: None,
             locals: &[],
         }
     }
+
+    /// Whether `name`, bare, is constant in the direction: a parameter, a held state, time or
+    /// sign, or a local whose derivative is zero (an unknown name is not).
+    fn is_constant_name(&self, name: &Ident) -> bool {
+        if let Some((_, d)) = self.locals.iter().rev().find(|(n, _)| n == name) {
+            return matches!(d, Some(Deriv::Zero));
+        }
+        if self.states.contains(&name) {
+            return self.along.is_none();
+        }
+        if crate::switches::is_sign_ident(name) {
+            return self.signs.is_none();
+        }
+        if name == "t" {
+            return self.time.is_none();
+        }
+        self.params.contains(&name)
+    }
+}
+
+/// Finds a name in an expression that is not constant in the direction of [`Names`] (or a
+/// macro, whose tokens are not read): see [`names_nothing_varying`].
+struct Varying<'n, 'a> {
+    names: &'n Names<'a>,
+    found: bool,
+}
+
+impl<'ast> Visit<'ast> for Varying<'_, '_> {
+    fn visit_expr(&mut self, e: &'ast Expr) {
+        match e {
+            Expr::Path(p) if p.qself.is_none() => {
+                if let Some(name) = p.path.get_ident() {
+                    self.found |= !self.names.is_constant_name(name);
+                }
+            }
+            Expr::Call(call) => {
+                // The function called is an item, not a value of the model: its arguments are.
+                if !matches!(&*call.func, Expr::Path(_)) {
+                    self.visit_expr(&call.func);
+                }
+                for arg in &call.args {
+                    self.visit_expr(arg);
+                }
+            }
+            Expr::Macro(_) => self.found = true,
+            _ => syn::visit::visit_expr(self, e),
+        }
+    }
+}
+
+/// Whether `e` names nothing that varies in the direction of `names` (no moving state, time
+/// or sign, no local of nonzero or unknown derivative, no unknown name, no macro): then it is
+/// constant whatever it calls, since a model's expressions are functions of their values.
+fn names_nothing_varying(e: &Expr, names: &Names) -> bool {
+    let mut v = Varying {
+        names,
+        found: false,
+    };
+    v.visit_expr(e);
+    !v.found
 }
 
 /// The direction `__f`, the field value of a rate `dh/dt|f`.
@@ -83,9 +150,17 @@ pub fn derivative(e: &Node, names: &Names) -> Option<Deriv> {
             if let Some((_, d)) = names.locals.iter().rev().find(|(name, _)| name == ident) {
                 d.clone()?
             } else if let Some(i) = names.states.iter().position(|s| *s == ident) {
-                Deriv::Expr((names.along)(i))
-            } else if names.params.contains(&ident) || crate::switches::is_sign_ident(ident) {
-                // A parameter, or a switch's sign (constant inside its region).
+                match names.along {
+                    Some(along) => Deriv::Expr(along(i)),
+                    None => Deriv::Zero,
+                }
+            } else if crate::switches::is_sign_ident(ident) {
+                // A switch's sign: constant inside its region, unless the signs move.
+                match names.signs {
+                    Some(d) => Deriv::Expr(d(ident)),
+                    None => Deriv::Zero,
+                }
+            } else if names.params.contains(&ident) {
                 Deriv::Zero
             } else if ident == "t" {
                 match &names.time {
@@ -110,6 +185,8 @@ pub fn derivative(e: &Node, names: &Names) -> Option<Deriv> {
             args,
             part,
         } => self::method(method, receiver, args, *part, names)?,
+        // Beyond the supported forms, an expression naming nothing that varies is constant.
+        Kind::Cast(_) | Kind::Opaque if names_nothing_varying(e.source, names) => Deriv::Zero,
         Kind::Cast(_) | Kind::Opaque => return None,
     })
 }
@@ -339,5 +416,40 @@ mod tests {
         assert!(derivative_of(&parse_quote!(f(x)), &flow).is_none());
         assert!(derivative_of(&parse_quote!(x + q), &flow).is_none());
         assert!(derivative_of(&parse_quote!(x.powi(x as i32)), &flow).is_none());
+        // A call that names nothing varying is constant; a macro is never read.
+        assert!(is_zero(parse_quote!(f(p, t)), &frozen));
+        assert!(is_zero(parse_quote!(p * g(p.sin())), &flow));
+        assert!(derivative_of(&parse_quote!(f(p, t)), &flow).is_none());
+        assert!(derivative_of(&parse_quote!(m!(p)), &frozen).is_none());
+    }
+
+    #[test]
+    fn in_the_signs_only_the_terms_a_sign_enters_are_differentiated() {
+        let x: Ident = parse_quote!(x);
+        let p: Ident = parse_quote!(p);
+        let (states, params) = ([&x], [&p]);
+        let dsign = |_: &Ident| quote!(__ds);
+        let signs = Names {
+            states: &states,
+            params: &params,
+            along: None,
+            time: None,
+            signs: Some(&dsign),
+            locals: &[],
+        };
+        let d = |e: Expr| match derivative_of(&e, &signs) {
+            Some(Deriv::Expr(d)) => d.to_string(),
+            Some(Deriv::Zero) => "0".to_string(),
+            None => "none".to_string(),
+        };
+        // States, time and calls of them are held; a sign moves.
+        assert_eq!(d(parse_quote!(x * t + f(x).sin())), "0");
+        // (As text: rustfmt would drop the parentheses of a `quote!` here.)
+        assert_eq!(
+            d(parse_quote!(f(x) - p * __hybrid_sign_s)),
+            "(- (((p) * __ds)))"
+        );
+        // A function of a sign is beyond the differentiator.
+        assert_eq!(d(parse_quote!(f(__hybrid_sign_s))), "none");
     }
 }

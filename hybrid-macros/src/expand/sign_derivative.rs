@@ -1,0 +1,133 @@
+//! `Model::field_sign_derivative`: the derivative of a mode's field in the signs of its
+//! switches, in a direction `dσ`,
+//!
+//! ```text
+//! D f = Σᵢ dσᵢ ∂f/∂σᵢ (t, x, σ),   on a field affine in the signs:  Σᵢ dσᵢ gᵢ,
+//! ```
+//!
+//! `gᵢ` the coefficient of `sign(hᵢ)`. It is forward-mode symbolic differentiation of the
+//! mode's body, as [`super::rate_derivative`], with the states and the time held and each
+//! `sign(s)` moving at `__dsigns[i]`: a component no sign enters is `0.0`, and the others
+//! keep only the terms a sign enters (a friction force's `−fs · dσ / m`), so the engine's
+//! correction of the velocity for a new equivalent control costs far less than a field.
+//!
+//! A mode whose body the differentiator cannot follow (a `let` pattern other than a name or
+//! a tuple of names, a term it cannot differentiate that names a sign) gives `None`: the
+//! engine evaluates the field again there.
+
+use super::binding;
+use super::rate_derivative::{bind_derivative, bound_names};
+use crate::ast::{BodyItem, ModelDef};
+use crate::check::{Checked, CheckedMode};
+use crate::symbolic::rate::{derivative_of, Deriv, Names};
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+use syn::Ident;
+
+/// The name bound to `dσ` of the switch whose sign `sign` stands for
+/// ([`crate::switches::sign_ident`]), with its span.
+fn dsign_of(sign: &Ident) -> Ident {
+    let surface = sign.to_string();
+    let surface = surface.trim_start_matches("__hybrid_sign_");
+    Ident::new(&format!("__hybrid_dsign_{surface}"), sign.span())
+}
+
+/// The `match __mode` arm of `field_sign_derivative` for `mode`, or `None` where a `let`
+/// pattern or a component is beyond the differentiator.
+fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<TokenStream> {
+    let n = def.states.len();
+    let states: Vec<&Ident> = def.states.iter().map(|s| &s.name).collect();
+    let params: Vec<&Ident> = def.params.iter().map(|p| &p.name).collect();
+    let dsign = |sign: &Ident| {
+        let d = dsign_of(sign);
+        quote! { #d }
+    };
+    let mut locals: Vec<(Ident, Option<Deriv>)> = Vec::new();
+    let mut stmts = Vec::new();
+    let mut components: Vec<TokenStream> = vec![quote! { 0.0 }; n];
+    let mut derivatives = mode.derivatives.iter();
+    for (k, item) in mode.def.body.iter().enumerate() {
+        let names = Names {
+            states: &states,
+            params: &params,
+            along: None,
+            time: None,
+            signs: Some(&dsign),
+            locals: &locals,
+        };
+        match item {
+            BodyItem::Let(b) => {
+                // The derivatives first: their tokens name what the right-hand side names,
+                // before the binding shadows it.
+                let mut bound = Vec::new();
+                for (j, (name, real, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate()
+                {
+                    let d =
+                        derivative_of(expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
+                    let d = bind_derivative(format_ident!("__hybrid_gl{}_{}", k, j), d, &mut stmts);
+                    bound.push((name.clone(), d));
+                }
+                stmts.push(binding(b));
+                locals.extend(bound);
+            }
+            BodyItem::Derivative { expr, .. } => {
+                let i = *derivatives.next()?;
+                if let Deriv::Expr(d) = derivative_of(expr, &names)? {
+                    let g = format_ident!("__hybrid_g{}", i);
+                    stmts.push(quote! { let #g: f64 = #d; });
+                    components[i] = quote! { #g };
+                }
+            }
+            BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
+        }
+    }
+    let name = &mode.def.name;
+    Some(quote! {
+        #enum_name::#name => {
+            #(#stmts)*
+            ::core::option::Option::Some(::__hybrid_root::State::<#n>::from([#(#components),*]))
+        }
+    })
+}
+
+/// The `field_sign_derivative` method of a model with switches (nothing without: the engine's
+/// default serves).
+pub fn sign_derivative_fn(checked: &Checked, enum_name: &Ident, bind: &TokenStream) -> TokenStream {
+    let def = checked.def;
+    if def.switches.is_empty() {
+        return quote! {};
+    }
+    let (n, s_count) = (def.states.len(), def.surfaces.len());
+    let arms: Vec<TokenStream> = checked
+        .modes
+        .iter()
+        .filter_map(|m| mode_arm(enum_name, def, m))
+        .collect();
+    let mode_ty = super::mode_type(def);
+    let signs = super::signs_prelude(def, |i| quote! { __signs[#i] });
+    let dsigns = def.switches.iter().map(|&i| {
+        let d = dsign_of(&crate::switches::sign_ident(&def.surfaces[i].name));
+        quote! { let #d: f64 = __dsigns[#i]; }
+    });
+    quote! {
+        /// `Σᵢ dσᵢ ∂f/∂σᵢ`, the field's derivative in the signs of the switches,
+        /// differentiated by the macro (`None`, the field again, for modes beyond it).
+        #[allow(unused_variables, unused_parens, unreachable_patterns, clippy::all)]
+        fn field_sign_derivative(
+            &self,
+            __mode: #mode_ty,
+            t: f64,
+            __x: &::__hybrid_root::State<#n>,
+            __signs: &[f64; #s_count],
+            __dsigns: &[f64; #s_count],
+        ) -> ::core::option::Option<::__hybrid_root::State<#n>> {
+            #bind
+            #signs
+            #(#dsigns)*
+            match __mode {
+                #(#arms)*
+                _ => ::core::option::Option::None,
+            }
+        }
+    }
+}

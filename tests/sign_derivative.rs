@@ -1,0 +1,161 @@
+//! The macro's derivative of a field in the signs of its switches
+//! (`Model::field_sign_derivative`), against differences of the field it generates, and a
+//! held motion whose gains change along it, against its closed form.
+
+use hybrid::{simulate, Model, Options, State};
+
+/// The normal force of a contact pressed harder as it moves away from `x = 0`: a function the
+/// macro does not read (its argument holds no sign, so its derivative in the signs is zero).
+fn normal(x: f64) -> f64 {
+    1.0 + x * x
+}
+
+/// Not affine in its argument's sign as far as the macro can tell: a function of a sign.
+fn relay(sign: f64) -> f64 {
+    0.25 - sign
+}
+
+hybrid::model! {
+    /// Two contacts whose friction depends on the state, through a tuple `let`, a `let` that
+    /// holds a sign, a function call and a product of two signs.
+    model Pressed {
+        param fs: f64 = 0.8;
+        param c: f64 = 0.1;
+        state x0, x1, v0, v1;
+        surface slip0 = v0 - 0.5;
+        surface slip1 = v1 + 0.25;
+        mode Contact {
+            let (n0, n1) = (normal(x0), fs * x1.cos());
+            let friction1 = n1 * sign(slip1);
+            d(x0) = v0;
+            d(x1) = v1;
+            d(v0) = -x0 - fs * n0 * sign(slip0) + c * sign(slip0) * sign(slip1);
+            d(v1) = -x1 - friction1 + (x0 - x1).sin();
+        }
+    }
+}
+
+hybrid::model! {
+    /// A relay through a function of its sign: beyond the differentiator.
+    model Hidden {
+        state x;
+        surface s = x;
+        mode Relay {
+            d(x) = relay(sign(s));
+        }
+    }
+}
+
+/// `field_with_signs(σ + dσ) − field_with_signs(σ)` at `(t, x)`.
+fn difference<Md: Model<4, 2>>(
+    m: &Md,
+    mode: Md::Mode,
+    x: &State<4>,
+    s: [f64; 2],
+    ds: [f64; 2],
+) -> State<4> {
+    let moved = [s[0] + ds[0], s[1] + ds[1]];
+    m.field_with_signs(mode, 0.3, x, &moved).unwrap()
+        - m.field_with_signs(mode, 0.3, x, &s).unwrap()
+}
+
+/// Along one sign the field is affine (the product `σ₀σ₁` too), so the derivative in that
+/// direction is the difference of the fields, to rounding (`10⁻¹⁴` of terms of order one);
+/// in both at once it is the sum of the two (linear in `dσ`), where the difference differs
+/// from it by the product's `c dσ₀ dσ₁`.
+#[test]
+fn the_derivative_in_the_signs_is_the_coefficient_of_each_sign() {
+    let m = Pressed::default();
+    let x = Pressed::state(0.7, -0.4, 0.5, -0.25);
+    let mode = m.start(PressedMode::Contact, 0.0, &x);
+    for s in [[1.0, -1.0], [0.3, 0.6], [-0.9, 0.0]] {
+        let single = [[0.4, 0.0], [0.0, -1.3]].map(|ds| {
+            let d = m.field_sign_derivative(mode, 0.3, &x, &s, &ds).unwrap();
+            let e = difference(&m, mode, &x, s, ds);
+            assert!((d - e).amax() < 1e-14, "σ = {s:?}, dσ = {ds:?}: {d} vs {e}");
+            d
+        });
+        let both = m
+            .field_sign_derivative(mode, 0.3, &x, &s, &[0.4, -1.3])
+            .unwrap();
+        assert!((both - single[0] - single[1]).amax() < 1e-14);
+        let e = difference(&m, mode, &x, s, [0.4, -1.3]);
+        let product = m.c * 0.4 * -1.3;
+        assert!(
+            (e[2] - both[2] - product).abs() < 1e-14,
+            "{} {}",
+            e[2],
+            both[2]
+        );
+        // The positions' rates hold no sign.
+        assert_eq!((both[0], both[1]), (0.0, 0.0));
+    }
+    let h = Hidden;
+    let mode = h.start(HiddenMode::Relay, 0.0, &Hidden::state(0.5));
+    assert!(h
+        .field_sign_derivative(mode, 0.0, &Hidden::state(0.5), &[1.0], &[0.5])
+        .is_none());
+}
+
+hybrid::model! {
+    /// Four relays whose gain grows with time, `xᵢ' = bᵢ t − (1 + t) sign(xᵢ)`: from `x = 0`
+    /// each holds with the control `uᵢ = bᵢ t/(1 + t)` (a matrix `M = −(1 + t) I` that
+    /// changes at every stage) until it reaches 1 at `tᵢ* = 1/(bᵢ − 1)`, and then leaves its
+    /// surface tangentially, `xᵢ = (bᵢ − 1)(t − tᵢ*)²/2`.
+    model GrowingRelays {
+        param b0: f64 = 3.0;
+        param b1: f64 = 2.0;
+        param b2: f64 = 1.5;
+        param b3: f64 = 1.25;
+        state x0, x1, x2, x3;
+        surface s0 = x0;
+        surface s1 = x1;
+        surface s2 = x2;
+        surface s3 = x3;
+        let gain = 1.0 + t;
+        mode Relays {
+            d(x0) = b0 * t - gain * sign(s0);
+            d(x1) = b1 * t - gain * sign(s1);
+            d(x2) = b2 * t - gain * sign(s2);
+            d(x3) = b3 * t - gain * sign(s3);
+        }
+    }
+}
+
+/// The four relays held at once from `t = 0` let go at `tᵢ* = 0.5, 1, 2, 4`, one event each,
+/// and at `t = 6` each is at `(bᵢ − 1)(6 − tᵢ*)²/2`. The motions are polynomial (the held
+/// ones at rest, the others quadratic), so the stepper is exact but for rounding and the
+/// exits are located to rounding of the exit function `1 − uᵢ` (slope `(bᵢ − 1)²/bᵢ` there,
+/// `≥ 0.05`): measured within `2.5·10⁻¹²` of `tᵢ*`, the ends within `2·10⁻¹⁵`; asserted
+/// to `10⁻¹⁰` and, the exit's error moving the end by `(bᵢ − 1)(6 − tᵢ*) ≤ 2` times it,
+/// `10⁻¹¹`.
+#[test]
+fn relays_with_growing_gains_let_go_at_their_closed_form_times() {
+    let m = GrowingRelays::default();
+    let x0 = GrowingRelays::state(0.0, 0.0, 0.0, 0.0);
+    let mode = m.start(GrowingRelaysMode::Relays, 0.0, &x0);
+    let opts = Options::default().rtol(1e-9).atol(1e-12);
+    let traj = simulate(&m, mode, 0.0, x0, 6.0, &opts).unwrap_or_else(|f| panic!("{}", f.error));
+    let b = [m.b0, m.b1, m.b2, m.b3];
+    for (i, &bi) in b.iter().enumerate() {
+        let exit = 1.0 / (bi - 1.0);
+        let found = traj
+            .events
+            .iter()
+            .filter(|e| e.surface == i && e.t > 0.0)
+            .map(|e| e.t)
+            .collect::<Vec<_>>();
+        assert_eq!(found.len(), 1, "relay {i}: {found:?}");
+        assert!(
+            (found[0] - exit).abs() < 1e-10,
+            "relay {i}: {} vs {exit}",
+            found[0]
+        );
+        let x = (bi - 1.0) * (6.0 - exit).powi(2) / 2.0;
+        assert!(
+            (traj.last.x[i] - x).abs() < 1e-11,
+            "relay {i}: {} vs {x}",
+            traj.last.x[i]
+        );
+    }
+}
