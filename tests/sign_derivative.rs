@@ -159,3 +159,68 @@ fn relays_with_growing_gains_let_go_at_their_closed_form_times() {
         );
     }
 }
+
+hybrid::model! {
+    /// Four masses on springs `−k xᵢ`, each on its own belt at `vb`, pressed on it harder the
+    /// further they are from the spring's rest, `N(x) = 1 + x²`: friction `−fs N(xᵢ) sign(vᵢ − vb)`,
+    /// a gain that changes with the state along the held motion.
+    model PressedBelts {
+        param k: f64 = 1.0;
+        param fs: f64 = 0.4;
+        param vb: f64 = 0.5;
+        state x0, x1, x2, x3, v0, v1, v2, v3;
+        surface slip0 = v0 - vb;
+        surface slip1 = v1 - vb;
+        surface slip2 = v2 - vb;
+        surface slip3 = v3 - vb;
+        mode Belts {
+            d(x0) = v0;
+            d(x1) = v1;
+            d(x2) = v2;
+            d(x3) = v3;
+            d(v0) = -k * x0 - fs * (1.0 + x0 * x0) * sign(slip0);
+            d(v1) = -k * x1 - fs * (1.0 + x1 * x1) * sign(slip1);
+            d(v2) = -k * x2 - fs * (1.0 + x2 * x2) * sign(slip2);
+            d(v3) = -k * x3 - fs * (1.0 + x3 * x3) * sign(slip3);
+        }
+    }
+}
+
+/// Stuck, mass `i` rides its belt, `xᵢ = xᵢ(0) + vb t`, held by the control
+/// `uᵢ = −k xᵢ / (fs (1 + xᵢ²))` until the spring overcomes the friction, `k x = fs (1 + x²)`,
+/// first at `x = 0.5` (`fs = 0.4`, `k = 1`): from `xᵢ(0) = 0, 0.1, 0.2, 0.3` at
+/// `tᵢ* = (0.5 − xᵢ(0))/vb = 1, 0.8, 0.6, 0.4`, one event each.
+#[test]
+fn contacts_pressed_by_the_state_let_go_where_the_spring_overcomes_them() {
+    let m = PressedBelts::default();
+    let x0 = PressedBelts::state(0.0, 0.1, 0.2, 0.3, m.vb, m.vb, m.vb, m.vb);
+    let mode = m.start(PressedBeltsMode::Belts, 0.0, &x0);
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let traj = simulate(&m, mode, 0.0, x0, 1.2, &opts).unwrap_or_else(|f| panic!("{}", f.error));
+    // All four held at once from the start.
+    assert!(traj
+        .events
+        .iter()
+        .any(|e| e.t == 0.0 && e.after.codimension() == 4));
+    for i in 0..4 {
+        let exit = (0.5 - x0[i]) / m.vb;
+        let found: Vec<_> = traj
+            .events
+            .iter()
+            .filter(|e| e.surface == i && e.t > 0.0)
+            .collect();
+        assert_eq!(found.len(), 1, "mass {i}: {found:?}");
+        // Measured within 7·10⁻¹⁴ of `tᵢ*` (the control crosses −1 at the rate 0.6); the
+        // stuck mass is where the belt took it.
+        assert!(
+            (found[0].t - exit).abs() < 1e-10,
+            "mass {i}: {} vs {exit}",
+            found[0].t
+        );
+        assert!(
+            (found[0].x[i] - 0.5).abs() < 1e-10,
+            "mass {i}: {}",
+            found[0].x[i]
+        );
+    }
+}
