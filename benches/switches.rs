@@ -12,12 +12,16 @@
 //!   control written out by hand (the stuck masses' `vᵢ' = 0`), one smooth mode: the cost of
 //!   the dimension without that of the sliding machinery.
 //!
+//! * `stack/k`: `k + 1` masses stacked on a wall spring, each rubbing on the one below, all `k`
+//!   contacts holding for 10 time units (the stack moves as one body): gains coupled along
+//!   the chain, `M` tridiagonal and solved by the banded LU from `k = 8` on.
+//!
 //! `cargo bench --bench switches`; it prints the steps and evaluations per run, and
 //! BENCHMARKS.md divides.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use hybrid::{simulate, Options, State};
-use hybrid_models::switches::{Chain, ChainHeld, ChainReduced, Relays, Sides};
+use hybrid_models::switches::{Chain, ChainHeld, ChainReduced, Relays, Sides, Stack};
 use std::hint::black_box;
 
 type Group<'a> = criterion::BenchmarkGroup<'a, criterion::measurement::WallTime>;
@@ -109,6 +113,19 @@ fn chain<const K: usize, const N: usize, const R: usize>(g: &mut Group<'_>) {
     });
 }
 
+fn stack<const K: usize, const N: usize>(g: &mut Group<'_>) {
+    let m = Stack::<K, N> { kw: 1.0, fs: 2.0 };
+    let x0 = State::<N>::from_fn(|r, _| if r < N / 2 { 1.0 } else { 0.0 });
+    let opts = options();
+    let run = || simulate(&m, Sides::all_positive(K), 0.0, x0, 10.0, &opts);
+    let traj = run().unwrap();
+    assert_eq!(traj.last.motion.codimension(), K);
+    println!("stack k = {K}: {} steps", traj.stats.steps_accepted);
+    g.bench_with_input(BenchmarkId::new("stack", K), &K, |b, _| {
+        b.iter(|| black_box(run()))
+    });
+}
+
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("switches");
     g.sample_size(20);
@@ -126,6 +143,11 @@ fn bench(c: &mut Criterion) {
     chain::<16, 64, 32>(&mut g);
     chain::<32, 128, 64>(&mut g);
     chain::<64, 256, 128>(&mut g);
+    stack::<4, 10>(&mut g);
+    stack::<8, 18>(&mut g);
+    stack::<16, 34>(&mut g);
+    stack::<32, 66>(&mut g);
+    stack::<63, 128>(&mut g);
     g.finish();
 }
 

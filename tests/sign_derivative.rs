@@ -17,10 +17,9 @@ fn relay(sign: f64) -> f64 {
 
 hybrid::model! {
     /// Two contacts whose friction depends on the state, through a tuple `let`, a `let` that
-    /// holds a sign, a function call and a product of two signs.
+    /// holds a sign and a function call.
     model Pressed {
         param fs: f64 = 0.8;
-        param c: f64 = 0.1;
         state x0, x1, v0, v1;
         surface slip0 = v0 - 0.5;
         surface slip1 = v1 + 0.25;
@@ -29,7 +28,7 @@ hybrid::model! {
             let friction1 = n1 * sign(slip1);
             d(x0) = v0;
             d(x1) = v1;
-            d(v0) = -x0 - fs * n0 * sign(slip0) + c * sign(slip0) * sign(slip1);
+            d(v0) = -x0 - fs * n0 * sign(slip0);
             d(v1) = -x1 - friction1 + (x0 - x1).sin();
         }
     }
@@ -42,6 +41,21 @@ hybrid::model! {
         surface s = x;
         mode Relay {
             d(x) = relay(sign(s));
+        }
+    }
+}
+
+hybrid::model! {
+    /// Two relays, one driven by the product of both signs (through a `let`): not affine in
+    /// the signs.
+    model Product {
+        state x, y;
+        surface s = x;
+        surface r = y;
+        mode Relays {
+            let both = sign(s) * sign(r);
+            d(x) = 0.1 - sign(s) + 0.5 * both;
+            d(y) = -0.2 - sign(r);
         }
     }
 }
@@ -59,10 +73,10 @@ fn difference<Md: Model<4, 2>>(
         - m.field_with_signs(mode, 0.3, x, &s).unwrap()
 }
 
-/// Along one sign the field is affine (the product `σ₀σ₁` too), so the derivative in that
-/// direction is the difference of the fields, to rounding (`10⁻¹⁴` of terms of order one);
-/// in both at once it is the sum of the two (linear in `dσ`), where the difference differs
-/// from it by the product's `c dσ₀ dσ₁`.
+/// The field is affine in the signs, so the derivative in any direction is the difference
+/// of the fields, to rounding (`10⁻¹⁴` of terms of order one), and linear in `dσ`; the
+/// positions' rates hold no sign. Where the macro cannot tell the field is affine (a function
+/// of a sign, a product of signs) it gives no derivative: the engine evaluates the field.
 #[test]
 fn the_derivative_in_the_signs_is_the_coefficient_of_each_sign() {
     let m = Pressed::default();
@@ -79,21 +93,20 @@ fn the_derivative_in_the_signs_is_the_coefficient_of_each_sign() {
             .field_sign_derivative(mode, 0.3, &x, &s, &[0.4, -1.3])
             .unwrap();
         assert!((both - single[0] - single[1]).amax() < 1e-14);
-        let e = difference(&m, mode, &x, s, [0.4, -1.3]);
-        let product = m.c * 0.4 * -1.3;
-        assert!(
-            (e[2] - both[2] - product).abs() < 1e-14,
-            "{} {}",
-            e[2],
-            both[2]
-        );
-        // The positions' rates hold no sign.
+        assert!((both - difference(&m, mode, &x, s, [0.4, -1.3])).amax() < 1e-14);
         assert_eq!((both[0], both[1]), (0.0, 0.0));
     }
     let h = Hidden;
-    let mode = h.start(HiddenMode::Relay, 0.0, &Hidden::state(0.5));
+    let x = Hidden::state(0.5);
+    let mode = h.start(HiddenMode::Relay, 0.0, &x);
     assert!(h
-        .field_sign_derivative(mode, 0.0, &Hidden::state(0.5), &[1.0], &[0.5])
+        .field_sign_derivative(mode, 0.0, &x, &[1.0], &[0.5])
+        .is_none());
+    let p = Product;
+    let x = Product::state(0.5, 0.5);
+    let mode = p.start(ProductMode::Relays, 0.0, &x);
+    assert!(p
+        .field_sign_derivative(mode, 0.0, &x, &[1.0, 1.0], &[0.5, 0.0])
         .is_none());
 }
 
@@ -127,8 +140,8 @@ hybrid::model! {
 /// ones at rest, the others quadratic), so the stepper is exact but for rounding and the
 /// exits are located to rounding of the exit function `1 − uᵢ` (slope `(bᵢ − 1)²/bᵢ` there,
 /// `≥ 0.05`): measured within `2.5·10⁻¹²` of `tᵢ*`, the ends within `2·10⁻¹⁵`; asserted
-/// to `10⁻¹⁰` and, the exit's error moving the end by `(bᵢ − 1)(6 − tᵢ*) ≤ 2` times it,
-/// `10⁻¹¹`.
+/// to `10⁻¹⁰` and `10⁻¹¹` (an exit's error moves the end by its square only: the relay
+/// leaves its surface tangentially).
 #[test]
 fn relays_with_growing_gains_let_go_at_their_closed_form_times() {
     let m = GrowingRelays::default();

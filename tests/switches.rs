@@ -5,7 +5,7 @@
 //! sign-affine systems on two to six planes (proptest).
 
 use hybrid::{simulate, Direction, EventKind, Model, Options, Side, State, Transition, Watch};
-use hybrid_models::switches::{Chain, Relays, Sides};
+use hybrid_models::switches::{Chain, Relays, Sides, Stack};
 use proptest::prelude::*;
 
 /// Relay `i` falls from `x₀ > 0` with `x' = cᵢ − 1 + b t` to `x = 0` at the smaller root of
@@ -763,4 +763,44 @@ fn a_jump_while_held_and_a_decision_on_many_switches_at_once() {
     .unwrap_or_else(|f| panic!("{}", f.error));
     assert_eq!(traj.events.len(), 64);
     assert_eq!(traj.last.motion.codimension(), 64);
+}
+
+/// A stack of `K + 1` unit masses, the lowest on a wall spring `kw`, each rubbing on the one
+/// below (`hybrid_models::switches::Stack`): the contacts' gains couple neighbours,
+/// `M = fs · tridiag(1, −2, 1)`, solved by the banded LU. Displaced by `A = 1` at rest, all
+/// `K` contacts hold from `t = 0` and the stack moves as one body, `xᵢ = A cos(ω t)`,
+/// `ω = √(kw/(K + 1))`, as long as the force contact `i` passes up, `(K − i) A ω²` at most,
+/// stays below `fs` (`K/(K + 1) < fs = 2`). To `t = 10` at `rtol = 10⁻¹⁰`: every mass within
+/// `10⁻⁹` of the closed form (measured: `2.2·10⁻¹¹` at most, the stepper's error), the masses
+/// together to `10⁻¹²` (the contacts hold them), every contact held throughout (one event
+/// each, at `t = 0`).
+fn stack_moves_as_one_body<const K: usize, const N: usize>() {
+    let m = Stack::<K, N> { kw: 1.0, fs: 2.0 };
+    let x0 = State::<N>::from_fn(|r, _| if r < N / 2 { 1.0 } else { 0.0 });
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let traj = simulate(&m, Sides::all_positive(K), 0.0, x0, 10.0, &opts)
+        .unwrap_or_else(|f| panic!("K = {K}: {}", f.error));
+    assert_eq!(traj.last.motion.codimension(), K, "K = {K}");
+    assert_eq!(traj.events.len(), K, "K = {K}: {:?}", traj.events);
+    assert!(traj.events.iter().all(|e| e.t == 0.0));
+    let w = (m.kw / (K + 1) as f64).sqrt();
+    for i in 0..=K {
+        let (x, v) = (traj.last.x[i], traj.last.x[N / 2 + i]);
+        assert!(
+            (x - (w * 10.0).cos()).abs() < 1e-9,
+            "K = {K}, mass {i}: {x}"
+        );
+        assert!(
+            (v + w * (w * 10.0).sin()).abs() < 1e-9,
+            "K = {K}, mass {i}: {v}"
+        );
+        assert!((x - traj.last.x[0]).abs() < 1e-12, "K = {K}, mass {i}: {x}");
+    }
+}
+
+#[test]
+fn a_stack_of_coupled_contacts_moves_as_one_body() {
+    stack_moves_as_one_body::<8, 18>();
+    stack_moves_as_one_body::<16, 34>();
+    stack_moves_as_one_body::<63, 128>();
 }

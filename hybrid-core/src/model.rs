@@ -365,6 +365,10 @@ pub trait Model<const N: usize, const S: usize> {
     ///
     /// The engine calls it while sliding on several switches (`Motion::Held`): to correct the
     /// velocity for a new equivalent control, and for the Newton step back onto the switches.
+    /// It does not evaluate the field at the corrected signs then, so give it only for fields
+    /// affine in the signs (`model!` gives it only for modes it sees are: no derivative that
+    /// names a sign): where the field is affine where a motion begins (which the engine
+    /// checks) but not further along, the correction is the linearisation and goes unnoticed.
     /// It is not counted in [`crate::Stats::field_evaluations`].
     fn field_sign_derivative(
         &self,

@@ -1,6 +1,7 @@
 //! Hand-written models with many switches (`Model::switch_side`, `Model::field_with_signs`),
 //! generic in their number: decoupled relays and chains of masses on a belt with Coulomb
-//! friction, and the reduced ODE of a chain whose contacts all stick.
+//! friction, the reduced ODE of a chain whose contacts all stick, and a stack of masses
+//! rubbing on one another (coupled contacts).
 
 use hybrid::{Direction, Model, Side, State, Transition, Watch};
 
@@ -363,5 +364,95 @@ impl<const K: usize, const N: usize> Model<N, 0> for ChainHeld<K, N> {
         _x: &State<N>,
     ) -> Transition<(), N> {
         Transition::None
+    }
+}
+
+/// `N/2` unit masses stacked on one another, the lowest tied to a wall by a spring `kw`, each
+/// rubbing on the one below with Coulomb friction `fs`: contact `i` (of `K = N/2 − 1`) between
+/// masses `i` and `i + 1`, its slip `vᵢ₊₁ − vᵢ`, pushes mass `i + 1` by `−fs sign` and mass `i`
+/// by `+fs sign`. The gains couple neighbouring contacts: `M = fs · tridiag(1, −2, 1)`, the
+/// banded matrix of a chain. State `(x₀ … x_{N/2−1}, v₀ …)`.
+pub struct Stack<const K: usize, const N: usize> {
+    /// Spring of the lowest mass to the wall.
+    pub kw: f64,
+    /// Friction force of each contact.
+    pub fs: f64,
+}
+
+impl<const K: usize, const N: usize> Stack<K, N> {
+    /// The friction forces for the contacts' signs `sign`, with the wall spring's force.
+    fn stack_field(&self, x: &State<N>, sign: impl Fn(usize) -> f64) -> State<N> {
+        let m = N / 2;
+        State::<N>::from_fn(|r, _| {
+            if r < m {
+                return x[m + r];
+            }
+            let j = r - m;
+            let below = if j > 0 { -self.fs * sign(j - 1) } else { 0.0 };
+            let above = if j < K { self.fs * sign(j) } else { 0.0 };
+            let wall = if j == 0 { -self.kw * x[0] } else { 0.0 };
+            wall + below + above
+        })
+    }
+}
+
+impl<const K: usize, const N: usize> Model<N, K> for Stack<K, N> {
+    type Mode = Sides;
+
+    fn field(&self, mode: Sides, _t: f64, x: &State<N>) -> State<N> {
+        self.stack_field(x, |i| mode.sign(i))
+    }
+
+    fn field_with_signs(
+        &self,
+        _mode: Sides,
+        _t: f64,
+        x: &State<N>,
+        signs: &[f64; K],
+    ) -> Option<State<N>> {
+        Some(self.stack_field(x, |i| signs[i]))
+    }
+
+    fn field_sign_derivative(
+        &self,
+        _mode: Sides,
+        _t: f64,
+        _x: &State<N>,
+        _signs: &[f64; K],
+        dsigns: &[f64; K],
+    ) -> Option<State<N>> {
+        let with = Stack::<K, N> {
+            kw: 0.0,
+            fs: self.fs,
+        };
+        // At zero state the positions' rates and the wall spring vanish: the friction alone.
+        Some(with.stack_field(&State::<N>::zeros(), |i| dsigns[i]))
+    }
+
+    fn switch_side(&self, mode: Sides, i: usize) -> Option<Side> {
+        Some(mode.side(i))
+    }
+
+    fn surface(&self, i: usize, _t: f64, x: &State<N>) -> f64 {
+        x[N / 2 + i + 1] - x[N / 2 + i]
+    }
+
+    fn surface_rate(&self, i: usize, _t: f64, _x: &State<N>, f: &State<N>) -> f64 {
+        f[N / 2 + i + 1] - f[N / 2 + i]
+    }
+
+    fn watch(&self, _mode: Sides, _i: usize) -> Watch {
+        Watch::Either
+    }
+
+    fn transition(
+        &self,
+        mode: Sides,
+        i: usize,
+        d: Direction,
+        _t: f64,
+        _x: &State<N>,
+    ) -> Transition<Sides, N> {
+        mode.cross(i, d)
     }
 }

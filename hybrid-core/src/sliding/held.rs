@@ -19,12 +19,13 @@
 //!
 //! `f₀` is the field with the held signs zero ([`Model::field_with_signs`]) and `gᵢ` the
 //! difference of the field with `σᵢ = 1` from it (`M` from `k + 1` fields and `k (k + 1)`
-//! rates), and `v` is the field with the held signs at `u`, one evaluation. `M` is kept
-//! factorised from stage to stage ([`HeldFactor`], diagonal or LU) and checked at each by the
-//! residual of the tangency it gives ([`held_point`]): on a constant `M` a stage costs two
-//! fields, `2k` rates and two solves. The motion holds while every `uᵢ` stays in `(−1, 1)`;
-//! its exit function is `minᵢ (1 − |uᵢ|)`, and where it reaches zero switch `i` is left to
-//! the side of `sign(uᵢ)`.
+//! rates). `M` is kept factorised from stage to stage ([`HeldFactor`]: diagonal, banded or
+//! dense LU) and checked at each by the residual of the tangency it gives ([`held_point`]):
+//! a stage evaluates the field at the last stage's control and corrects it, the velocity by
+//! the field's derivative in the signs ([`Model::field_sign_derivative`]) or else by a second
+//! field; on a constant `M` it costs one field, one derivative, `2k` rates and one solve. The
+//! motion holds while every `uᵢ` stays in `(−1, 1)`; its exit function is
+//! `minᵢ (1 − |uᵢ|)`, and where it reaches zero switch `i` is left to the side of `sign(uᵢ)`.
 //!
 //! Which switches hold at an instant where several are reached (or left) is the box
 //! complementarity problem: find `u ∈ [−1, 1]ᵏ` with `w = q + M u` such that `w_i = 0` where
@@ -344,7 +345,8 @@ where
         let residual = max_abs(r.as_slice());
         // With `M` exact at the point, the last refinement is as good as rounding lets it; a
         // residual above `√ε` of the terms then is a field not affine in the held signs here
-        // (affinity is checked where the motion begins only).
+        // (affinity is checked where the motion begins; along it, a model that gives the sign
+        // derivative vouches for it, and otherwise each correction evaluates the field).
         if residual <= 256.0 * f64::EPSILON * scale {
             return Ok(Some(v));
         }
@@ -397,7 +399,8 @@ where
 ///
 /// From the last stage's control `u₀` (zero where the motion begins), `v = f(σ_A = u₀)` and
 /// its rates `r = dh_A/dt|v = q + M u₀` (one field and `k` rates); while the residual is above
-/// `256 ε (‖q‖∞ + ‖M‖∞ (1 + ‖u‖∞))`, `u ← u − δ`, `M δ = r`, with `M` from a kept
+/// `256 ε` of the terms of `q + M u`, bounded by `‖r₀‖∞ + m (1 + ‖u₀‖∞ + ‖u‖∞)` with `r₀` the
+/// first residual and `m` the largest entry of `M`, `u ← u − δ`, `M δ = r`, with `M` from a kept
 /// factorisation, `v` moved by `−Σᵢ δᵢ gᵢ` ([`Model::field_sign_derivative`], or the field
 /// again where the model does not give it) and its rates taken again (`M` exact: one
 /// correction; `M` varying along the motion: a few). Where three corrections do not reach it,
@@ -502,11 +505,12 @@ where
     for (&i, &ci) in surfaces.iter().zip(c.as_slice()) {
         dsigns[i] = -ci;
     }
-    if let Some(dx) = probe
+    match probe
         .model
         .field_sign_derivative(held.mode, t, x, &base, &dsigns)
     {
-        return Ok(Some(dx));
+        Some(dx) if all_finite(&dx, []) => return Ok(Some(dx)),
+        _ => {}
     }
     let f0 = field_with(probe, held.mode, t, x, &base)?;
     let fc = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &c))?;

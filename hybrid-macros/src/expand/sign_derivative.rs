@@ -11,16 +11,21 @@
 //! keep only the terms a sign enters (a friction force's `−fs · dσ / m`), so the engine's
 //! correction of the velocity for a new equivalent control costs far less than a field.
 //!
-//! A mode whose body the differentiator cannot follow (a `let` pattern other than a name or
-//! a tuple of names, a term it cannot differentiate that names a sign) gives `None`: the
-//! engine evaluates the field again there.
+//! The engine corrects the velocity by the derivative without evaluating the field at the new
+//! signs, which is exact only where the field is affine in them; so a mode gets the
+//! derivative only where the macro sees that it is: where no derivative it forms names a sign
+//! or a `let` whose value changes with the signs (the coefficients `gᵢ` do not depend on the
+//! signs). A mode with a product of signs, or one whose body the differentiator cannot follow
+//! (a `let` pattern other than a name or a tuple of names; a term it cannot differentiate that
+//! names a sign, a name it does not know, a closure or a macro), gives `None`: the engine
+//! evaluates the field again there, and its tangency check sees a field that is not affine.
 
 use super::binding;
 use super::rate_derivative::{bind_derivative, bound_names};
 use crate::ast::{BodyItem, ModelDef};
 use crate::check::{Checked, CheckedMode};
 use crate::symbolic::rate::{derivative_of, Deriv, Names};
-use proc_macro2::TokenStream;
+use proc_macro2::{TokenStream, TokenTree};
 use quote::{format_ident, quote};
 use syn::Ident;
 
@@ -32,8 +37,18 @@ fn dsign_of(sign: &Ident) -> Ident {
     Ident::new(&format!("__hybrid_dsign_{surface}"), sign.span())
 }
 
+/// Whether `tokens` name one of `names` (through groups).
+fn names_any(tokens: &TokenStream, names: &[Ident]) -> bool {
+    tokens.clone().into_iter().any(|t| match t {
+        TokenTree::Ident(i) => names.contains(&i),
+        TokenTree::Group(g) => names_any(&g.stream(), names),
+        _ => false,
+    })
+}
+
 /// The `match __mode` arm of `field_sign_derivative` for `mode`, or `None` where a `let`
-/// pattern or a component is beyond the differentiator.
+/// pattern or a component is beyond the differentiator or the field is not affine in the
+/// signs as far as it can tell (module docs).
 fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<TokenStream> {
     let n = def.states.len();
     let states: Vec<&Ident> = def.states.iter().map(|s| &s.name).collect();
@@ -43,6 +58,12 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
         quote! { #d }
     };
     let mut locals: Vec<(Ident, Option<Deriv>)> = Vec::new();
+    // What changes with the signs: every switch's sign, and the `let`s that hold one.
+    let mut moving: Vec<Ident> = def
+        .switches
+        .iter()
+        .map(|&i| crate::switches::sign_ident(&def.surfaces[i].name))
+        .collect();
     let mut stmts = Vec::new();
     let mut components: Vec<TokenStream> = vec![quote! { 0.0 }; n];
     let mut derivatives = mode.derivatives.iter();
@@ -64,15 +85,30 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
                 {
                     let d =
                         derivative_of(expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
+                    // (A `let` the differentiator cannot follow, `None`, fails every
+                    // derivative that names it.)
+                    if matches!(&d, Some(Deriv::Expr(e)) if names_any(e, &moving)) {
+                        return None;
+                    }
                     let d = bind_derivative(format_ident!("__hybrid_gl{}_{}", k, j), d, &mut stmts);
                     bound.push((name.clone(), d));
                 }
                 stmts.push(binding(b));
+                for (name, d) in &bound {
+                    // A shadowing `let` ends the old name's motion.
+                    moving.retain(|m| m != name);
+                    if matches!(d, Some(Deriv::Expr(_))) {
+                        moving.push(name.clone());
+                    }
+                }
                 locals.extend(bound);
             }
             BodyItem::Derivative { expr, .. } => {
                 let i = *derivatives.next()?;
                 if let Deriv::Expr(d) = derivative_of(expr, &names)? {
+                    if names_any(&d, &moving) {
+                        return None;
+                    }
                     let g = format_ident!("__hybrid_g{}", i);
                     stmts.push(quote! { let #g: f64 = #d; });
                     components[i] = quote! { #g };

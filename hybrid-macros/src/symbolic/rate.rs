@@ -94,17 +94,28 @@ impl<'ast> Visit<'ast> for Varying<'_, '_> {
                 }
             }
             Expr::Call(call) => {
-                // The function called is an item, not a value of the model: its arguments are.
-                if !matches!(&*call.func, Expr::Path(_)) {
-                    self.visit_expr(&call.func);
+                // A function named by a path is an item, not a value of the model (its
+                // arguments are), unless a `let` bound the name (a closure).
+                match &*call.func {
+                    Expr::Path(f) if f.qself.is_none() => {
+                        if let Some(name) = f.path.get_ident() {
+                            let local = self.names.locals.iter().any(|(n, _)| n == name);
+                            self.found |= local && !self.names.is_constant_name(name);
+                        }
+                    }
+                    func => self.visit_expr(func),
                 }
                 for arg in &call.args {
                     self.visit_expr(arg);
                 }
             }
-            Expr::Macro(_) => self.found = true,
             _ => syn::visit::visit_expr(self, e),
         }
+    }
+
+    /// A macro's tokens are not read (an expression's `m!(..)` and a block's `m! { .. }`).
+    fn visit_macro(&mut self, _: &'ast syn::Macro) {
+        self.found = true;
     }
 }
 
@@ -421,6 +432,26 @@ mod tests {
         assert!(is_zero(parse_quote!(p * g(p.sin())), &flow));
         assert!(derivative_of(&parse_quote!(f(p, t)), &flow).is_none());
         assert!(derivative_of(&parse_quote!(m!(p)), &frozen).is_none());
+        assert!(derivative_of(
+            &parse_quote!({
+                m! { p }
+            }),
+            &frozen
+        )
+        .is_none());
+        // A closure bound by `let` is a local, not an item: its derivative decides.
+        let varying = [(parse_quote!(g), None)];
+        let with_closure = Names {
+            locals: &varying,
+            ..Names::of_surface(&states, &params, &along, None)
+        };
+        assert!(derivative_of(&parse_quote!(g(p)), &with_closure).is_none());
+        let constant = [(parse_quote!(g), Some(Deriv::Zero))];
+        let with_constant = Names {
+            locals: &constant,
+            ..Names::of_surface(&states, &params, &along, None)
+        };
+        assert!(is_zero(parse_quote!(g(p)), &with_constant));
     }
 
     #[test]
