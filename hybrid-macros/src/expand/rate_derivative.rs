@@ -25,11 +25,14 @@ use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned;
 use syn::{Expr, Ident, Pat, Type};
 
-/// The name a plain `let` pattern binds (`name`, `mut name`, `name: T`), and whether its
+/// The name a plain `let` pattern binds (`name`, `name: T`; not `mut name`), and whether its
 /// value is real (`f64` or no type given; other types only carry constants).
 fn bound_name(pat: &Pat) -> Option<(&Ident, bool)> {
     match pat {
-        Pat::Ident(p) if p.by_ref.is_none() && p.subpat.is_none() => Some((&p.ident, true)),
+        // Not `mut`: a later assignment would change what the derivatives read.
+        Pat::Ident(p) if p.by_ref.is_none() && p.subpat.is_none() && p.mutability.is_none() => {
+            Some((&p.ident, true))
+        }
         Pat::Type(p) => {
             let real =
                 matches!(&*p.ty, Type::Path(t) if t.qself.is_none() && t.path.is_ident("f64"));

@@ -255,8 +255,9 @@ fn method(
     };
     let name = method.to_string();
     if name == "signum" && args.is_empty() && part.is_none() {
-        // Piecewise constant: zero wherever it is differentiable (`abs`'s derivative).
-        return Some(Deriv::Zero);
+        // Piecewise constant: zero wherever it is differentiable along the flow (`abs`'s
+        // derivative). In the signs it is a step of what it reads, not affine: none.
+        return names.signs.is_none().then_some(Deriv::Zero);
     }
     let outer = match (name.as_str(), args.len(), part) {
         ("sin", 0, None) => quote! { (#a).cos() },
@@ -480,7 +481,15 @@ mod tests {
             d(parse_quote!(f(x) - p * __hybrid_sign_s)),
             "(- (((p) * __ds)))"
         );
-        // A function of a sign is beyond the differentiator.
+        // A function of a sign is beyond the differentiator, and so is a step of one.
         assert_eq!(d(parse_quote!(f(__hybrid_sign_s))), "none");
+        assert_eq!(
+            d(parse_quote!((x + 0.5 * __hybrid_sign_s).signum())),
+            "none"
+        );
+        assert_eq!(
+            d(parse_quote!(x.signum() * __hybrid_sign_s)),
+            "((x . signum ()) * __ds)"
+        );
     }
 }
