@@ -237,3 +237,36 @@ fn contacts_pressed_by_the_state_let_go_where_the_spring_overcomes_them() {
         );
     }
 }
+
+hybrid::model! {
+    /// A friction gain set by an assignment inside an expression, through a `let mut`: the
+    /// macro does not follow such names.
+    model Assigned {
+        param fs: f64 = 0.5;
+        state x, v;
+        surface slip = v - 0.25;
+        mode Belt {
+            let mut gain = 1.0;
+            d(x) = {
+                gain = 3.0;
+                v
+            };
+            d(v) = -x - fs * gain * sign(slip);
+        }
+    }
+}
+
+/// Where a `let mut` could change what the derivatives read, the macro gives none (the
+/// engine evaluates the field: `−3 fs dσ` here, where the body read as written would give
+/// `−fs dσ`).
+#[test]
+fn a_mut_binding_gets_no_derivative_in_the_signs() {
+    let m = Assigned::default();
+    let x = Assigned::state(0.1, 0.25);
+    let mode = m.start(AssignedMode::Belt, 0.0, &x);
+    assert!(m
+        .field_sign_derivative(mode, 0.0, &x, &[1.0], &[0.5])
+        .is_none());
+    let f = |s: f64| m.field_with_signs(mode, 0.0, &x, &[s]).unwrap()[1];
+    assert!((f(1.5) - f(1.0) - (-3.0 * m.fs * 0.5)).abs() < 1e-15);
+}
