@@ -17,7 +17,7 @@
 //! difference.
 
 use super::binding;
-use crate::ast::{BodyItem, ModelDef};
+use crate::ast::{Binding, BodyItem, ModelDef};
 use crate::check::{Checked, CheckedMode};
 use crate::symbolic::rate::{derivative_of, Deriv, Names};
 use proc_macro2::TokenStream;
@@ -45,10 +45,7 @@ fn bound_name(pat: &Pat) -> Option<(&Ident, bool)> {
 /// The names a `let` binds with the expression each is bound to: a plain pattern
 /// ([`bound_name`]) with its whole value, or a tuple of them with a tuple of as many values
 /// (`let (a, b) = (x, y);`), each with whether its value is real. `None` for other patterns.
-pub(super) fn bound_names<'b>(
-    pat: &'b Pat,
-    expr: &'b Expr,
-) -> Option<Vec<(&'b Ident, bool, &'b Expr)>> {
+fn bound_names<'b>(pat: &'b Pat, expr: &'b Expr) -> Option<Vec<(&'b Ident, bool, &'b Expr)>> {
     if let (Pat::Tuple(p), Expr::Tuple(e)) = (pat, expr) {
         if p.elems.len() != e.elems.len() {
             return None;
@@ -64,11 +61,7 @@ pub(super) fn bound_names<'b>(
 }
 
 /// The binding `let name: f64 = d;` of a derivative, and the derivative as that name.
-pub(super) fn bind_derivative(
-    name: Ident,
-    d: Option<Deriv>,
-    stmts: &mut Vec<TokenStream>,
-) -> Option<Deriv> {
+fn bind_derivative(name: Ident, d: Option<Deriv>, stmts: &mut Vec<TokenStream>) -> Option<Deriv> {
     match d? {
         Deriv::Zero => Some(Deriv::Zero),
         Deriv::Expr(e) => {
@@ -76,6 +69,30 @@ pub(super) fn bind_derivative(
             Some(Deriv::Expr(quote! { #name }))
         }
     }
+}
+
+/// The derivatives of the names the `let` `b` binds ([`bound_names`]), each bound as
+/// `{prefix}{k}_{j}` in `stmts` ahead of the binding itself, which follows them (their tokens
+/// name what its right-hand side names, before it shadows them). `None` for a pattern beyond
+/// [`bound_names`] or where `refuse` rejects a derivative formed.
+pub(super) fn let_derivatives(
+    b: &Binding,
+    (prefix, k): (&str, usize),
+    names: &Names,
+    stmts: &mut Vec<TokenStream>,
+    refuse: impl Fn(&Deriv) -> bool,
+) -> Option<Vec<(Ident, Option<Deriv>)>> {
+    let mut bound = Vec::new();
+    for (j, (name, real, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate() {
+        let d = derivative_of(expr, names).filter(|d| real || matches!(d, Deriv::Zero));
+        if d.as_ref().is_some_and(&refuse) {
+            return None;
+        }
+        let d = bind_derivative(format_ident!("{}{}_{}", prefix, k, j), d, stmts);
+        bound.push((name.clone(), d));
+    }
+    stmts.push(binding(b));
+    Some(bound)
 }
 
 /// The `match __mode` arm of `rate_derivative` for `mode`, over the guards of its jumps the
@@ -103,15 +120,7 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
             BodyItem::Let(b) => {
                 // The derivative first: its tokens name what the right-hand side names, before
                 // the binding shadows it (`let v = v * v;`).
-                let mut bound = Vec::new();
-                for (j, (name, real, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate()
-                {
-                    let d =
-                        derivative_of(expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
-                    let d = bind_derivative(format_ident!("__hybrid_dl{}_{}", k, j), d, &mut stmts);
-                    bound.push((name.clone(), d));
-                }
-                stmts.push(binding(b));
+                let bound = let_derivatives(b, ("__hybrid_dl", k), &names, &mut stmts, |_| false)?;
                 locals.extend(bound);
             }
             BodyItem::Derivative { expr, .. } => {

@@ -20,8 +20,7 @@
 //! names a sign, a name it does not know, a closure or a macro), gives `None`: the engine
 //! evaluates the field again there, and its tangency check sees a field that is not affine.
 
-use super::binding;
-use super::rate_derivative::{bind_derivative, bound_names};
+use super::rate_derivative::let_derivatives;
 use crate::ast::{BodyItem, ModelDef};
 use crate::check::{Checked, CheckedMode};
 use crate::symbolic::rate::{derivative_of, Deriv, Names};
@@ -80,20 +79,10 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
             BodyItem::Let(b) => {
                 // The derivatives first: their tokens name what the right-hand side names,
                 // before the binding shadows it.
-                let mut bound = Vec::new();
-                for (j, (name, real, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate()
-                {
-                    let d =
-                        derivative_of(expr, &names).filter(|d| real || matches!(d, Deriv::Zero));
-                    // (A `let` the differentiator cannot follow, `None`, fails every
-                    // derivative that names it.)
-                    if matches!(&d, Some(Deriv::Expr(e)) if names_any(e, &moving)) {
-                        return None;
-                    }
-                    let d = bind_derivative(format_ident!("__hybrid_gl{}_{}", k, j), d, &mut stmts);
-                    bound.push((name.clone(), d));
-                }
-                stmts.push(binding(b));
+                // (A `let` the differentiator cannot follow, `None`, fails every derivative
+                // that names it.)
+                let moves = |d: &Deriv| matches!(d, Deriv::Expr(e) if names_any(e, &moving));
+                let bound = let_derivatives(b, ("__hybrid_gl", k), &names, &mut stmts, moves)?;
                 for (name, d) in &bound {
                     // A shadowing `let` ends the old name's motion.
                     moving.retain(|m| m != name);
