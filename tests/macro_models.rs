@@ -560,9 +560,9 @@ hybrid::model! {
     }
 }
 
-/// The relays reach their surfaces at `xᵢ(0)/(1 − cᵢ)` (from above) and hold them: the first
-/// three on the multilinear intersection, the fourth with the equivalent control of all four
-/// (`uᵢ = cᵢ`), one sliding start each at its closed-form time and the state on all four
+/// The relays reach their surfaces at `xᵢ(0)/(1 − cᵢ)` (from above) and hold them, the
+/// first alone by Filippov's combination, then two, three and four with the equivalent
+/// control (`uᵢ = cᵢ`), one sliding start each at its closed-form time and the state on all four
 /// surfaces to the end.
 #[test]
 fn four_sign_switches_hold_at_once() {

@@ -131,6 +131,56 @@ fn coupled_relays() -> impl Strategy<Value = CoupledRelays> {
         })
 }
 
+/// [`CoupledRelays`] written as `2³` region modes between declared surfaces instead of
+/// switches (mode bit `i` set: `xᵢ > 0`): the same field, which the engine slides on with the
+/// multilinear construction (Dieci–Lopez) where the switches take the equivalent control.
+struct CoupledRegions<'a>(&'a CoupledRelays);
+
+impl hybrid::Model<4, 3> for CoupledRegions<'_> {
+    type Mode = u8;
+    fn field(&self, mode: u8, _t: f64, _x: &hybrid::State<4>) -> hybrid::State<4> {
+        let m = self.0;
+        let s = |i: usize| if mode >> i & 1 == 1 { 1.0 } else { -1.0 };
+        let g = [
+            [m.g00, m.g01, m.g02, m.g03],
+            [m.g10, m.g11, m.g12, m.g13],
+            [m.g20, m.g21, m.g22, m.g23],
+        ];
+        let b = [m.b0, m.b1, m.b2, m.b3];
+        hybrid::State::<4>::from_fn(|j, _| b[j] + (0..3).map(|i| g[i][j] * s(i)).sum::<f64>())
+    }
+    fn surface(&self, i: usize, _t: f64, x: &hybrid::State<4>) -> f64 {
+        x[i]
+    }
+    fn surface_rate(&self, i: usize, _t: f64, _x: &hybrid::State<4>, f: &hybrid::State<4>) -> f64 {
+        f[i]
+    }
+    fn watch(&self, _mode: u8, _i: usize) -> hybrid::Watch {
+        hybrid::Watch::Either
+    }
+    fn transition(
+        &self,
+        mode: u8,
+        i: usize,
+        d: hybrid::Direction,
+        _t: f64,
+        _x: &hybrid::State<4>,
+    ) -> hybrid::Transition<u8, 4> {
+        match d {
+            hybrid::Direction::Rising => hybrid::Transition::Switch(mode | 1 << i),
+            hybrid::Direction::Falling => hybrid::Transition::Switch(mode & !(1 << i)),
+        }
+    }
+}
+
+/// Each event's time, state and the codimension of the motion after it.
+fn holds<M: Copy>(events: &[hybrid::Event<M, 4>]) -> Vec<(f64, hybrid::State<4>, usize)> {
+    events
+        .iter()
+        .map(|e| (e.t, e.x, e.after.codimension()))
+        .collect()
+}
+
 /// The equivalent control `u` on the triple intersection, `Σₖ gₖᵢ uₖ = −bᵢ` (`i = 0, 1, 2`)
 /// by Cramer's rule, and the free coordinate's rate there, `x₃' = b₃ + Σₖ gₖ₃ uₖ`.
 fn equivalent_control(m: &CoupledRelays) -> ([f64; 3], f64) {
@@ -165,8 +215,9 @@ proptest! {
     /// Every run completes, every accepted step is on the side of each relay its mode claims
     /// (or on the surfaces it slides on), all three relays come to hold, and on their triple
     /// intersection the free coordinate moves with the equivalent control computed here:
-    /// `x₃' = b₃ + Σₖ gₖ₃ uₖ` — the engine's multilinear field on three surfaces agrees with the
-    /// affine construction.
+    /// `x₃' = b₃ + Σₖ gₖ₃ uₖ`. The same field written as eight region modes, which the engine
+    /// slides on with the multilinear construction, holds the relays in the same motion: the
+    /// same sequence of holds, at the same times and states, and the same end state.
     #[test]
     fn coupled_relays_hold_with_the_equivalent_control(
         m in coupled_relays(),
@@ -204,6 +255,28 @@ proptest! {
         let x3 = triple.x[3] + rate * (t_end - triple.t);
         prop_assert!((traj.last.x[3] - x3).abs() < 1e-9 * (1.0 + x3.abs()), "{} vs {x3}", traj.last.x[3]);
         prop_assert!(traj.last.motion.codimension() == 3, "{}", traj.last.motion);
+        let corner = (0..3).filter(|&i| x0[i] > 0.0).map(|i| 1 << i).sum();
+        let regions = simulate(&CoupledRegions(&m), corner, 0.0, x, t_end, &opts)
+            .map_err(|f| TestCaseError::fail(f.to_string()))?;
+        prop_assert_eq!(regions.termination, Termination::Completed);
+        // The switches' equivalent control, the region modes' multilinear field.
+        prop_assert!(matches!(traj.last.motion, hybrid::Motion::Held(_)), "{}", traj.last.motion);
+        prop_assert!(
+            matches!(regions.last.motion, hybrid::Motion::Intersection(_)),
+            "{}",
+            regions.last.motion
+        );
+        let (a, b) = (holds(&traj.events), holds(&regions.events));
+        let codims = |h: &[(f64, hybrid::State<4>, usize)]| h.iter().map(|e| e.2).collect::<Vec<_>>();
+        prop_assert_eq!(codims(&a), codims(&b), "{:?} vs {:?}", traj.events, regions.events);
+        let mut worst = 0.0f64;
+        for (ea, eb) in a.iter().zip(&b) {
+            worst = worst.max((ea.0 - eb.0).abs()).max((ea.1 - eb.1).amax());
+        }
+        worst = worst.max((traj.last.x - regions.last.x).amax());
+        // The two velocities are equal in exact arithmetic and integrated by the same steps;
+        // over the 1 000 cases they differ by at most 0.011 of the tolerance (measured).
+        prop_assert!(worst <= tol, "{worst:e} apart (tol {tol:e})");
     }
 }
 

@@ -505,8 +505,7 @@ fn planes<const K: usize, const N: usize>() -> impl Strategy<Value = Planes<K, N
 /// slides on), and between two steps in the same motion the state moved as the equivalent
 /// control computed here says. The velocity is affine in `t` there (`M` constant, the
 /// drift affine), so the trapezoidal rule of the test is exact and the engine's quadratic
-/// motion is integrated to rounding: `10⁻⁹` of the step. On `k ≤ 3` planes the engine's
-/// motion is the multilinear construction, on more the equivalent control's.
+/// motion is integrated to rounding: `10⁻⁹` of the step.
 fn planes_run<const K: usize, const N: usize>(
     p: &Planes<K, N>,
     x0: &[f64],
@@ -803,4 +802,97 @@ fn a_stack_of_coupled_contacts_moves_as_one_body() {
     stack_moves_as_one_body::<8, 18>();
     stack_moves_as_one_body::<16, 34>();
     stack_moves_as_one_body::<63, 128>();
+}
+
+hybrid::model! {
+    /// Two masses on a belt moving at `vb`, each tied to the wall by a spring, with Coulomb
+    /// friction `fs` at their contacts; past the mark `x₀ = ½` the first one's spring
+    /// stiffens from 1 to 1.5 (a region surface between declared modes).
+    model MarkedBelt {
+        param vb: f64 = 1.0;
+        param fs: f64 = 1.0;
+        param stiffer: f64 = 1.5;
+        state x0, v0, x1, v1;
+        surface slip0 = v0 - vb;
+        surface slip1 = v1 - vb;
+        surface mark = x0 - 0.5;
+        mode Before where mark < 0 {
+            d(x0) = v0;
+            d(v0) = -x0 - fs * sign(slip0);
+            d(x1) = v1;
+            d(v1) = -3.0 * x1 - fs * sign(slip1);
+        }
+        mode After where mark > 0 {
+            d(x0) = v0;
+            d(v0) = -stiffer * x0 - fs * sign(slip0);
+            d(x1) = v1;
+            d(v1) = -3.0 * x1 - fs * sign(slip1);
+        }
+    }
+}
+
+/// From the wall, both masses stuck to the belt, `xᵢ = vb t`: the second breaks loose where
+/// its spring reaches the friction, `3 x₁ = fs` at `t₁ = ⅓`, and swings after as
+/// `x₁ = ⅓ + sin(√3 (t − t₁))/√3` (below the belt's speed up to `t = 0.8`). The first, still
+/// stuck, passes the mark at `t = ½` in one crossing and breaks loose where `1.5 x₀ = fs`, at
+/// `t₀ = ⅔`, after which `x₀ = ⅔ + sin(ω (t − t₀))/ω`, `ω = √1.5`. With a spring stiffened to
+/// 3 past the mark, `3 x₀ > fs` there: the contact lets go at the mark, and the mass swings
+/// about `⅓` from it.
+#[test]
+fn a_held_contact_carries_its_mass_across_a_region_surface() {
+    let x = MarkedBelt::state(0.0, 1.0, 0.0, 1.0);
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let swing = |centre: f64, x: f64, w: f64, tau: f64| {
+        let (c, s) = ((w * tau).cos(), (w * tau).sin());
+        [centre + (x - centre) * c + s / w, -(x - centre) * w * s + c]
+    };
+    let w1 = 3f64.sqrt();
+    let x1 = swing(1.0 / 3.0, 1.0 / 3.0, w1, 0.8 - 1.0 / 3.0);
+    for (stiffer, expected, x0) in [
+        (
+            1.5,
+            vec![
+                (0.0, EventKind::SlidingStart, 0),
+                (0.0, EventKind::SlidingStart, 1),
+                (1.0 / 3.0, EventKind::SlidingEnd, 1),
+                (0.5, EventKind::Crossing, 2),
+                (2.0 / 3.0, EventKind::SlidingEnd, 0),
+            ],
+            swing(2.0 / 3.0, 2.0 / 3.0, 1.5f64.sqrt(), 0.8 - 2.0 / 3.0),
+        ),
+        (
+            3.0,
+            vec![
+                (0.0, EventKind::SlidingStart, 0),
+                (0.0, EventKind::SlidingStart, 1),
+                (1.0 / 3.0, EventKind::SlidingEnd, 1),
+                (0.5, EventKind::SlidingEnd, 0),
+                (0.5, EventKind::Crossing, 2),
+                (0.5, EventKind::Crossing, 0),
+            ],
+            swing(1.0 / 3.0, 0.5, w1, 0.3),
+        ),
+    ] {
+        let m = MarkedBelt {
+            stiffer,
+            ..MarkedBelt::default()
+        };
+        let mode = m.start(MarkedBeltMode::Before, 0.0, &x);
+        let traj = simulate(&m, mode, 0.0, x, 0.8, &opts).unwrap_or_else(|f| panic!("{}", f.error));
+        let events: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();
+        let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2)).collect();
+        assert_eq!(events, kinds, "stiffer {stiffer}: {:?}", traj.events);
+        for (e, (t, ..)) in traj.events.iter().zip(&expected) {
+            assert!((e.t - t).abs() < 1e-12, "{} vs {t}", e.t);
+        }
+        let end = [x0[0], x0[1], x1[0], x1[1]];
+        for (r, want) in end.iter().enumerate() {
+            assert!(
+                (traj.last.x[r] - want).abs() < 1e-9,
+                "{}: {} vs {want}",
+                r,
+                traj.last.x[r]
+            );
+        }
+    }
 }

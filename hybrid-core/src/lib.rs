@@ -52,11 +52,10 @@
 //! `2k` rates and one solve (`O(k)` where `M` is diagonal); a model without the derivative
 //! pays a second field instead. A switch is left where its `uᵢ` reaches `±1`, to that side.
 //!
-//! Switches are held on up to three surfaces by the intersection construction above (the
-//! multilinear field, which on sign-affine fields is the same motion); where a fourth switch
-//! is reached, or a switch is reached or left while more than three are held, or the
-//! construction on two or three switches finds no motion, the engine decides which switches
-//! hold by the **active set** at that instant: `u ∈ [−1, 1]ᵏ` with `w = q + M u` and `wᵢ = 0`
+//! One switch slides as a region surface does (Filippov's combination of the two sides).
+//! Wherever the state is on two or more switches whose fields are affine in their signs
+//! (checked where it reaches them), and wherever a switch is reached or left while switches
+//! are held, the engine decides which switches hold by the **active set** at that instant: `u ∈ [−1, 1]ᵏ` with `w = q + M u` and `wᵢ = 0`
 //! where `|uᵢ| < 1`, `wᵢ ≤ 0` where `uᵢ = −1`, `wᵢ ≥ 0` where `uᵢ = 1` (a box-constrained
 //! linear complementarity problem over the switches the state is on, Stewart's active-set
 //! view of Filippov systems). One event per switch whose motion changed is logged at that
@@ -69,8 +68,9 @@
 //! [`Error::IntersectionSliding`] saying so; for more than six it takes the solution its
 //! least-index pivoting search reaches, the only one when `−M` is a P-matrix (which it does
 //! not verify), and a search that does not settle is the same error. Fields that are not
-//! affine in the signs of the switches (checked when the motion begins) end with that error
-//! beyond three switches.
+//! affine in the signs of two or three switches take the multilinear intersection
+//! construction above (which on sign-affine fields is the same motion, at `2ᵏ` fields per
+//! stage); beyond three switches they end with that error.
 //!
 //! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
 //! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.

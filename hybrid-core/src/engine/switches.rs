@@ -4,10 +4,11 @@
 
 use super::Engine;
 use crate::error::Fault;
+use crate::event::EventKind;
 use crate::model::Side;
 use crate::model::{Direction, Model, Transition, Watch};
 use crate::motion::{Held, Motion, MAX_HELD};
-use crate::sliding::held::{affine, decide, gains, Hold};
+use crate::sliding::held::{affine, decide, gains, held_point, Hold};
 use crate::stepper::Stepper;
 
 /// How near its bound a control `uᵢ` must be at a located exit for switch `i` to be left there
@@ -47,6 +48,42 @@ where
             }
         }
         Ok(Some(set))
+    }
+
+    /// Whether the current mode's field is affine in the signs of the switches `candidates`
+    /// at the current point ([`affine`]): the condition for the equivalent control to decide
+    /// between them.
+    pub(super) fn affine_in(&mut self, candidates: &[usize]) -> Result<bool, Fault> {
+        let (m, t, x) = (self.motion.base_mode(), self.t, self.x);
+        let g = gains(&mut self.probe, m, candidates, t, &x)?;
+        affine(&mut self.probe, m, &g, t, &x)
+    }
+
+    /// Sliding on the switches of `held`, the state reaches region surface `i` moving in `d`,
+    /// across which is mode `next`: where the same switches hold in `next` (their controls
+    /// inside the box) and its held motion moves on in `d`, the motion becomes that one,
+    /// logged as a crossing of `i`. Returns whether it does.
+    pub(super) fn held_crosses(
+        &mut self,
+        held: Held<Md::Mode>,
+        next: Md::Mode,
+        i: usize,
+        d: Direction,
+    ) -> Result<bool, Fault> {
+        let beyond = Held::new(next, held.surfaces());
+        let (t, x) = (self.t, self.x);
+        // A factorisation kept from `held.mode` is another mode's: start afresh.
+        self.probe.held = None;
+        let (v, exit) = held_point(&mut self.probe, beyond, t, &x)?;
+        if exit <= 0.0 || self.probe.rate(next, i, t, &x, &v)? * d.sign() <= 0.0 {
+            self.probe.held = None;
+            return Ok(false);
+        }
+        let before = self.motion;
+        self.motion = Motion::Held(beyond);
+        self.sides[i] = d.sign() as i8;
+        self.log(i, EventKind::Crossing, before)?;
+        Ok(true)
     }
 
     /// `m` with switch `i` on `side`: by the crossing of `i` towards that side, which the

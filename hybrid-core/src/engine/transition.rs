@@ -47,24 +47,30 @@ where
         }
         if let Transition::Switch(next) = transition {
             let motion = self.motion;
-            // Switches: more than the multilinear construction's three, or any while
-            // sliding on held switches, are decided by the equivalent control.
+            // Switches are decided by the equivalent control: two or more whose fields are
+            // affine in their signs, more than the multilinear construction's three, or any
+            // while sliding on held switches. Two or three whose fields are not affine take
+            // the multilinear construction below.
             let switches = if self.opt.sliding == SlidingMethod::Filippov {
                 self.switch_candidates(i)?
             } else {
                 None
             };
             if let Some(c) = &switches {
-                if c.len() > MAX_SURFACES || matches!(motion, Motion::Held(_)) {
+                if c.len() > MAX_SURFACES
+                    || matches!(motion, Motion::Held(_))
+                    || (c.len() > 1 && self.affine_in(c)?)
+                {
                     return self.decide_switches(c, &[], i);
                 }
             }
             if let Motion::Held(held) = motion {
-                let mut surfaces: Vec<usize> = held.surfaces().collect();
-                surfaces.push(i);
-                let reason = "sliding on switches reaches a region surface between declared \
-                              modes";
-                return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+                // A region surface between declared modes reached while sliding on switches:
+                // the held motion crosses it where it goes on beyond it; otherwise every held
+                // switch is let go below and `settle` decides after the crossing.
+                if self.held_crosses(held, next, i, d)? {
+                    return Ok(());
+                }
             }
             match motion {
                 Motion::Filippov(Slide { alpha, .. })
