@@ -805,84 +805,113 @@ fn a_stack_of_coupled_contacts_moves_as_one_body() {
 }
 
 hybrid::model! {
-    /// Two masses on a belt moving at `vb`, each tied to the wall by a spring, with Coulomb
-    /// friction `fs` at their contacts; past the mark `x₀ = ½` the first one's spring
-    /// stiffens from 1 to 1.5 (a region surface between declared modes).
+    /// Two masses on a belt moving at `vb`, tied to the wall by springs of stiffness 1 and
+    /// `k1`, with Coulomb friction `fs` at their contacts; past the mark `x₀ = at` the first
+    /// one's spring stiffens to `stiffer` (a region surface between declared modes).
     model MarkedBelt {
         param vb: f64 = 1.0;
         param fs: f64 = 1.0;
+        param k1: f64 = 3.0;
+        param at: f64 = 0.5;
         param stiffer: f64 = 1.5;
         state x0, v0, x1, v1;
         surface slip0 = v0 - vb;
         surface slip1 = v1 - vb;
-        surface mark = x0 - 0.5;
+        surface mark = x0 - at;
         mode Before where mark < 0 {
             d(x0) = v0;
             d(v0) = -x0 - fs * sign(slip0);
             d(x1) = v1;
-            d(v1) = -3.0 * x1 - fs * sign(slip1);
+            d(v1) = -k1 * x1 - fs * sign(slip1);
         }
         mode After where mark > 0 {
             d(x0) = v0;
             d(v0) = -stiffer * x0 - fs * sign(slip0);
             d(x1) = v1;
-            d(v1) = -3.0 * x1 - fs * sign(slip1);
+            d(v1) = -k1 * x1 - fs * sign(slip1);
         }
     }
 }
 
-/// From the wall, both masses stuck to the belt, `xᵢ = vb t`: the second breaks loose where
+/// `[x, v]` at `τ` of `x'' = −ω² (x − c)` from `x(0) = x₀` at the belt's speed `v(0) = 1`.
+fn swing(c: f64, x0: f64, w: f64, tau: f64) -> [f64; 2] {
+    let (cs, sn) = ((w * tau).cos(), (w * tau).sin());
+    [c + (x0 - c) * cs + sn / w, -(x0 - c) * w * sn + cs]
+}
+
+/// From the wall, both masses stuck to the belt, `xᵢ = vb t`. The second breaks loose where
 /// its spring reaches the friction, `3 x₁ = fs` at `t₁ = ⅓`, and swings after as
 /// `x₁ = ⅓ + sin(√3 (t − t₁))/√3` (below the belt's speed up to `t = 0.8`). The first, still
 /// stuck, passes the mark at `t = ½` in one crossing and breaks loose where `1.5 x₀ = fs`, at
-/// `t₀ = ⅔`, after which `x₀ = ⅔ + sin(ω (t − t₀))/ω`, `ω = √1.5`. With a spring stiffened to
-/// 3 past the mark, `3 x₀ > fs` there: the contact lets go at the mark, and the mass swings
-/// about `⅓` from it.
+/// `t₀ = ⅔`, after which `x₀ = ⅔ + sin(ω (t − t₀))/ω`, `ω = √1.5`. With the mark at `¼` both
+/// contacts hold across it. With a spring stiffened to 3 past the mark, `3 x₀ > fs` there:
+/// the contact lets go at the mark, and the mass swings about `⅓` from it.
 #[test]
 fn a_held_contact_carries_its_mass_across_a_region_surface() {
     let x = MarkedBelt::state(0.0, 1.0, 0.0, 1.0);
     let opts = Options::default().rtol(1e-10).atol(1e-12);
-    let swing = |centre: f64, x: f64, w: f64, tau: f64| {
-        let (c, s) = ((w * tau).cos(), (w * tau).sin());
-        [centre + (x - centre) * c + s / w, -(x - centre) * w * s + c]
-    };
-    let w1 = 3f64.sqrt();
-    let x1 = swing(1.0 / 3.0, 1.0 / 3.0, w1, 0.8 - 1.0 / 3.0);
-    for (stiffer, expected, x0) in [
+    let x1 = swing(1.0 / 3.0, 1.0 / 3.0, 3f64.sqrt(), 0.8 - 1.0 / 3.0);
+    let free0 = swing(2.0 / 3.0, 2.0 / 3.0, 1.5f64.sqrt(), 0.8 - 2.0 / 3.0);
+    let (start, end1) = (
+        [
+            (0.0, EventKind::SlidingStart, 0, 2),
+            (0.0, EventKind::SlidingStart, 1, 2),
+        ],
+        (1.0 / 3.0, EventKind::SlidingEnd, 1, 1),
+    );
+    for (at, stiffer, expected, x0) in [
         (
+            0.5,
             1.5,
             vec![
-                (0.0, EventKind::SlidingStart, 0),
-                (0.0, EventKind::SlidingStart, 1),
-                (1.0 / 3.0, EventKind::SlidingEnd, 1),
-                (0.5, EventKind::Crossing, 2),
-                (2.0 / 3.0, EventKind::SlidingEnd, 0),
+                end1,
+                (0.5, EventKind::Crossing, 2, 1),
+                (2.0 / 3.0, EventKind::SlidingEnd, 0, 0),
             ],
-            swing(2.0 / 3.0, 2.0 / 3.0, 1.5f64.sqrt(), 0.8 - 2.0 / 3.0),
+            free0,
         ),
         (
+            0.25,
+            1.5,
+            vec![
+                (0.25, EventKind::Crossing, 2, 2),
+                end1,
+                (2.0 / 3.0, EventKind::SlidingEnd, 0, 0),
+            ],
+            free0,
+        ),
+        (
+            0.5,
             3.0,
             vec![
-                (0.0, EventKind::SlidingStart, 0),
-                (0.0, EventKind::SlidingStart, 1),
-                (1.0 / 3.0, EventKind::SlidingEnd, 1),
-                (0.5, EventKind::SlidingEnd, 0),
-                (0.5, EventKind::Crossing, 2),
-                (0.5, EventKind::Crossing, 0),
+                end1,
+                (0.5, EventKind::SlidingEnd, 0, 0),
+                (0.5, EventKind::Crossing, 2, 0),
+                (0.5, EventKind::Crossing, 0, 0),
             ],
-            swing(1.0 / 3.0, 0.5, w1, 0.3),
+            swing(1.0 / 3.0, 0.5, 3f64.sqrt(), 0.3),
         ),
     ] {
         let m = MarkedBelt {
+            at,
             stiffer,
             ..MarkedBelt::default()
         };
         let mode = m.start(MarkedBeltMode::Before, 0.0, &x);
         let traj = simulate(&m, mode, 0.0, x, 0.8, &opts).unwrap_or_else(|f| panic!("{}", f.error));
-        let events: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();
-        let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2)).collect();
-        assert_eq!(events, kinds, "stiffer {stiffer}: {:?}", traj.events);
-        for (e, (t, ..)) in traj.events.iter().zip(&expected) {
+        let expected: Vec<_> = start.iter().chain(&expected).collect();
+        let events: Vec<_> = traj
+            .events
+            .iter()
+            .map(|e| (e.kind, e.surface, e.after.codimension()))
+            .collect();
+        let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2, e.3)).collect();
+        assert_eq!(
+            events, kinds,
+            "mark {at}, stiffer {stiffer}: {:?}",
+            traj.events
+        );
+        for (e, (t, ..)) in traj.events.iter().zip(expected) {
             assert!((e.t - t).abs() < 1e-12, "{} vs {t}", e.t);
         }
         let end = [x0[0], x0[1], x1[0], x1[1]];
@@ -895,4 +924,165 @@ fn a_held_contact_carries_its_mass_across_a_region_surface() {
             );
         }
     }
+}
+
+/// The first mass reaches the belt from below, `v₀(0) = ½` (`x₀ = 1 − cos t + ½ sin t`),
+/// at `tₛ = asin 0.6`, `x₀ = ½`, while the second (`k₁ = 1.2`) is stuck: both hold, the first
+/// from its negative side. Its spring stiffened to 3 past the mark `x₀ = 0.6` (at `tₛ + 0.1`)
+/// makes it let go there, to its negative side (`x₀'' = −3 x₀ + fs`), while the second holds
+/// again and rides the belt until `t = 1/1.2`.
+#[test]
+fn a_contact_held_from_below_lets_go_at_a_region_surface_to_the_side_its_field_takes() {
+    let m = MarkedBelt {
+        k1: 1.2,
+        at: 0.6,
+        stiffer: 3.0,
+        ..MarkedBelt::default()
+    };
+    let x = MarkedBelt::state(0.0, 0.5, 0.0, 1.0);
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let mode = m.start(MarkedBeltMode::Before, 0.0, &x);
+    let (ts, tm) = (0.6f64.asin(), 0.6f64.asin() + 0.1);
+    let t_end = tm + 0.05;
+    let traj = simulate(&m, mode, 0.0, x, t_end, &opts).unwrap_or_else(|f| panic!("{}", f.error));
+    use EventKind::{Crossing, SlidingEnd, SlidingStart};
+    let expected = [
+        (0.0, SlidingStart, 1),
+        (ts, SlidingStart, 0),
+        (tm, SlidingEnd, 0),
+        (tm, SlidingEnd, 1),
+        (tm, Crossing, 2),
+        (tm, Crossing, 0),
+        (tm, SlidingStart, 1),
+    ];
+    let events: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();
+    let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2)).collect();
+    assert_eq!(events, kinds, "{:?}", traj.events);
+    // Located on the integrated free motion of the first mass: within 10⁻¹⁰ (8·10⁻¹²).
+    for (e, (t, ..)) in traj.events.iter().zip(&expected) {
+        assert!((e.t - t).abs() < 1e-10, "{} vs {t}", e.t);
+    }
+    let x0 = swing(1.0 / 3.0, 0.6, 3f64.sqrt(), t_end - tm);
+    let end = [x0[0], x0[1], t_end, 1.0];
+    for (r, want) in end.iter().enumerate() {
+        assert!(
+            (traj.last.x[r] - want).abs() < 1e-9,
+            "{}: {} vs {want}",
+            r,
+            traj.last.x[r]
+        );
+    }
+}
+
+hybrid::model! {
+    /// Three relays, the first with the product of the others' signs (not affine in the
+    /// signs), and a witness `w' = sign(s0)` of the first one's control.
+    model ProductRelays {
+        param p: f64 = 0.2;
+        state x0, x1, x2, w;
+        surface s0 = x0;
+        surface s1 = x1;
+        surface s2 = x2;
+        mode Relays {
+            d(x0) = -sign(s0) + 0.1 + p * sign(s1) * sign(s2);
+            d(x1) = -sign(s1) - 0.2;
+            d(x2) = -sign(s2) + 0.3;
+            d(w) = sign(s0);
+        }
+    }
+}
+
+/// From `x = (½, 1, 1)` the relays hold at `½/0.7`, `1/1.2` and `1/0.7` (each falling at
+/// `1 − cᵢ` before, `σ₁σ₂ = 1`). The first two hold where the field is affine in their signs,
+/// but the third is multiplied by the second: the multilinear construction holds all three,
+/// with weights that make every rate vanish, so the first one's control is `0.1 + p σ₁σ₂`
+/// with `σ₂ = 1`, `σ₁ = u₁ = −0.2` while only two hold, and `0.1 + p u₁ u₂`, `u₂ = 0.3`,
+/// on all three. The witness integrates it: `w` is piecewise linear in `t`.
+#[test]
+fn a_product_of_signs_holds_three_switches_with_the_multilinear_field() {
+    let m = ProductRelays::default();
+    let x = ProductRelays::state(0.5, 1.0, 1.0, 0.0);
+    let opts = Options::default().rtol(1e-10).atol(1e-12);
+    let mode = m.start(ProductRelaysMode::Relays, 0.0, &x);
+    let traj = simulate(&m, mode, 0.0, x, 2.0, &opts).unwrap_or_else(|f| panic!("{}", f.error));
+    let reach = [0.5 / 0.7, 1.0 / 1.2, 1.0 / 0.7];
+    let starts: Vec<(f64, usize)> = traj
+        .events_of(EventKind::SlidingStart)
+        .map(|e| (e.t, e.surface))
+        .collect();
+    assert_eq!(starts.len(), 3, "{:?}", traj.events);
+    for (t, s) in &starts {
+        assert!((t - reach[*s]).abs() < 1e-10, "{t} vs {}", reach[*s]);
+    }
+    assert_eq!(traj.last.motion.codimension(), 3, "{}", traj.last.motion);
+    assert!(
+        matches!(traj.last.motion, hybrid::Motion::Intersection(_)),
+        "{}",
+        traj.last.motion
+    );
+    let (u1, u2) = (-0.2, 0.3);
+    let w = reach[0]
+        + (reach[1] - reach[0]) * (0.1 + m.p)
+        + (reach[2] - reach[1]) * (0.1 + m.p * u1)
+        + (2.0 - reach[2]) * (0.1 + m.p * u1 * u2);
+    assert!(
+        (traj.last.x[3] - w).abs() < 1e-9,
+        "{} vs {w}",
+        traj.last.x[3]
+    );
+    assert!(
+        traj.last.x.fixed_rows::<3>(0).amax() < 1e-12,
+        "{}",
+        traj.last.x
+    );
+}
+
+hybrid::model! {
+    /// Two relays that hold from the start, and a coordinate `y` driven towards the wall
+    /// `y = 0` from either side (a region surface between declared modes that attracts).
+    model HeldAtAWall {
+        state x0, x1, y;
+        surface s0 = x0;
+        surface s1 = x1;
+        surface wall = y;
+        mode Below where wall < 0 {
+            d(x0) = -sign(s0) + 0.1;
+            d(x1) = -sign(s1) - 0.2;
+            d(y) = 1.0;
+        }
+        mode Above where wall > 0 {
+            d(x0) = -sign(s0) + 0.1;
+            d(x1) = -sign(s1) - 0.2;
+            d(y) = -1.0;
+        }
+    }
+}
+
+/// Both relays hold from `x = 0`; `y` reaches the wall at `t = ½`, beyond which the held
+/// motion presses back into it: the state would slide on the wall and both switches at once,
+/// which the engine does not represent, and says so there, naming all three surfaces.
+#[test]
+fn held_switches_at_an_attracting_region_surface_are_a_typed_error() {
+    let m = HeldAtAWall;
+    let x = HeldAtAWall::state(0.0, 0.0, -0.5);
+    let mode = m.start(HeldAtAWallMode::Below, 0.0, &x);
+    let failure = simulate(&m, mode, 0.0, x, 1.0, &Options::default()).unwrap_err();
+    match &failure.error {
+        hybrid::Error::IntersectionSliding {
+            reason,
+            at,
+            surfaces,
+        } => {
+            assert!(reason.contains("presses back"), "{reason}");
+            assert!((at.t - 0.5).abs() < 1e-12, "{at}");
+            let names: Vec<_> = surfaces.iter().map(|s| s.index).collect();
+            assert_eq!(names, [0, 1, 2]);
+        }
+        e => panic!("{e}"),
+    }
+    let reached = failure
+        .trajectory
+        .events_of(EventKind::SlidingStart)
+        .count();
+    assert_eq!(reached, 2, "{:?}", failure.trajectory.events);
 }

@@ -21,8 +21,9 @@ pub(crate) struct Probe<'a, Md, const N: usize, const S: usize> {
     /// Evaluations so far (and the step counts the driver adds).
     pub stats: Stats,
     /// The factorisation of the held switches' gains last computed, reused by the stages of
-    /// sliding on them as a preconditioner ([`crate::sliding::held`]).
-    pub held: Option<HeldFactor>,
+    /// sliding on them as a preconditioner ([`crate::sliding::held`]); boxed, as a stage
+    /// takes it out and puts it back.
+    pub held: Option<Box<HeldFactor>>,
 }
 
 /// `At` for an error report, the motion's surfaces named by the model.

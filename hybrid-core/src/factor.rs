@@ -162,10 +162,10 @@ impl Banded {
 
 impl HeldFactor {
     /// The factorisation of `m` for `held`, or `None` where `m` is singular.
-    pub(crate) fn new<M>(held: &Held<M>, m: &DMatrix<f64>) -> Option<HeldFactor> {
+    pub(crate) fn new<M>(held: &Held<M>, m: &DMatrix<f64>) -> Option<Box<HeldFactor>> {
         let k = m.nrows();
         let factored = Factored::new(m)?;
-        Some(HeldFactor {
+        Some(Box::new(HeldFactor {
             held: held.held,
             surfaces: held.surfaces().collect(),
             m: factored,
@@ -174,7 +174,7 @@ impl HeldFactor {
                 u: DVector::zeros(k),
                 r: DVector::zeros(k),
             },
-        })
+        }))
     }
 
     /// Whether it was computed for the held set of `held`.

@@ -3,7 +3,7 @@
 //! the events it logs.
 
 use super::Engine;
-use crate::error::Fault;
+use crate::error::{Error, Fault};
 use crate::event::EventKind;
 use crate::model::Side;
 use crate::model::{Direction, Model, Transition, Watch};
@@ -50,19 +50,30 @@ where
         Ok(Some(set))
     }
 
-    /// Whether the current mode's field is affine in the signs of the switches `candidates`
-    /// at the current point ([`affine`]): the condition for the equivalent control to decide
-    /// between them.
-    pub(super) fn affine_in(&mut self, candidates: &[usize]) -> Result<bool, Fault> {
+    /// Whether the current mode's field is affine in the signs of all its switches at the
+    /// current point ([`affine`]): the condition for the equivalent control to decide between
+    /// two or three of them, so that a switch reached later cannot break it. `false` also
+    /// where the model does not evaluate its fields with given signs.
+    pub(super) fn affine_in_signs(&mut self) -> Result<bool, Fault> {
         let (m, t, x) = (self.motion.base_mode(), self.t, self.x);
-        let g = gains(&mut self.probe, m, candidates, t, &x)?;
-        affine(&mut self.probe, m, &g, t, &x)
+        let model = self.probe.model;
+        let all: Vec<usize> = (0..S)
+            .filter(|&s| model.switch_side(m, s).is_some())
+            .collect();
+        match gains(&mut self.probe, m, &all, t, &x) {
+            Ok(g) => affine(&mut self.probe, m, &g, t, &x),
+            Err(f) if matches!(f.error(), Error::IntersectionSliding { .. }) => Ok(false),
+            Err(f) => Err(f),
+        }
     }
 
     /// Sliding on the switches of `held`, the state reaches region surface `i` moving in `d`,
-    /// across which is mode `next`: where the same switches hold in `next` (their controls
+    /// across which is mode `next`. Where the same switches hold in `next` (their controls
     /// inside the box) and its held motion moves on in `d`, the motion becomes that one,
-    /// logged as a crossing of `i`. Returns whether it does.
+    /// logged as a crossing of `i`; where they hold but that motion presses back into `i`,
+    /// the state would slide on `i` and the switches at once, which the engine does not
+    /// represent: [`crate::Error::IntersectionSliding`]. Returns whether it crossed (`false`:
+    /// the switches do not all hold in `next`, to be let go and decided again there).
     pub(super) fn held_crosses(
         &mut self,
         held: Held<Md::Mode>,
@@ -70,13 +81,41 @@ where
         i: usize,
         d: Direction,
     ) -> Result<bool, Fault> {
+        if next == held.mode() {
+            self.sides[i] = d.sign() as i8;
+            return Ok(true);
+        }
+        let model = self.probe.model;
+        if held
+            .surfaces()
+            .any(|s| model.switch_side(next, s).is_none())
+        {
+            return Ok(false);
+        }
         let beyond = Held::new(next, held.surfaces());
         let (t, x) = (self.t, self.x);
-        // A factorisation kept from `held.mode` is another mode's: start afresh.
+        // A factorisation kept from `held.mode` is another mode's: start afresh, and leave
+        // none of `next`'s behind where the motion does not become it.
         self.probe.held = None;
-        let (v, exit) = held_point(&mut self.probe, beyond, t, &x)?;
-        if exit <= 0.0 || self.probe.rate(next, i, t, &x, &v)? * d.sign() <= 0.0 {
+        let (v, exit) = match held_point(&mut self.probe, beyond, t, &x) {
+            Ok(point) => point,
+            Err(f) if matches!(f.error(), Error::IntersectionSliding { .. }) => {
+                self.probe.held = None;
+                return Ok(false);
+            }
+            Err(f) => return Err(f),
+        };
+        let across = self.probe.rate(next, i, t, &x, &v)? * d.sign() > 0.0;
+        if exit <= 0.0 || !across {
             self.probe.held = None;
+            if exit > 0.0 {
+                let mut surfaces: Vec<usize> = held.surfaces().collect();
+                surfaces.push(i);
+                surfaces.sort_unstable();
+                let reason = "sliding on switches reaches a region surface between declared \
+                              modes, and the held motion beyond it presses back into it";
+                return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+            }
             return Ok(false);
         }
         let before = self.motion;

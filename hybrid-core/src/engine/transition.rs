@@ -47,10 +47,10 @@ where
         }
         if let Transition::Switch(next) = transition {
             let motion = self.motion;
-            // Switches are decided by the equivalent control: two or more whose fields are
-            // affine in their signs, more than the multilinear construction's three, or any
-            // while sliding on held switches. Two or three whose fields are not affine take
-            // the multilinear construction below.
+            // Switches are decided by the equivalent control: two or more where the mode's
+            // field is affine in the signs of all its switches, more than the multilinear
+            // construction's three, or any while sliding on held switches. Two or three of a
+            // field not affine in its signs take the multilinear construction below.
             let switches = if self.opt.sliding == SlidingMethod::Filippov {
                 self.switch_candidates(i)?
             } else {
@@ -59,15 +59,16 @@ where
             if let Some(c) = &switches {
                 if c.len() > MAX_SURFACES
                     || matches!(motion, Motion::Held(_))
-                    || (c.len() > 1 && self.affine_in(c)?)
+                    || (c.len() > 1 && self.affine_in_signs()?)
                 {
                     return self.decide_switches(c, &[], i);
                 }
             }
             if let Motion::Held(held) = motion {
                 // A region surface between declared modes reached while sliding on switches:
-                // the held motion crosses it where it goes on beyond it; otherwise every held
-                // switch is let go below and `settle` decides after the crossing.
+                // the held motion crosses it where it goes on beyond it; where the switches do
+                // not all hold beyond it, every held switch is let go below and `settle`
+                // decides after the crossing.
                 if self.held_crosses(held, next, i, d)? {
                     return Ok(());
                 }
@@ -156,9 +157,14 @@ where
             self.motion = Motion::Mode(m);
             if let Motion::Held(held) = before {
                 // Every held switch is let go (on its surface: `settle` decides after the
-                // jump which hold again), one event each, counted as one.
+                // jump or the crossing which hold again), one event each, counted as one. Its
+                // side is the mode's (the sign its field reads): a side kept from before the
+                // hold would hide the crossing that field makes.
                 let mut prior = before;
                 for (n, s) in held.surfaces().enumerate() {
+                    if let Some(side) = self.probe.model.switch_side(m, s) {
+                        self.sides[s] = side.as_i8();
+                    }
                     self.log_counted(s, EventKind::SlidingEnd, prior, n == 0)?;
                     prior = self.motion;
                 }

@@ -255,7 +255,7 @@ fn fresh_factor<Md, const N: usize, const S: usize>(
     held: Held<Md::Mode>,
     t: f64,
     x: &State<N>,
-) -> Result<Option<HeldFactor>, Fault>
+) -> Result<Option<Box<HeldFactor>>, Fault>
 where
     Md: Model<N, S>,
 {
@@ -272,7 +272,7 @@ fn kept_factor<Md, const N: usize, const S: usize>(
     held: Held<Md::Mode>,
     t: f64,
     x: &State<N>,
-) -> Result<Option<HeldFactor>, Fault>
+) -> Result<Option<Box<HeldFactor>>, Fault>
 where
     Md: Model<N, S>,
 {
