@@ -2,7 +2,7 @@
 //! engine's central difference (`rate_by_difference`, relative error ~1e-10) on every supported
 //! form, and a surface it cannot differentiate falls back to the difference itself.
 
-use hybrid::nalgebra::vector;
+use hybrid::nalgebra::{vector, Vector2};
 use hybrid::{rate_by_difference, Model};
 
 fn helper(x: f64) -> f64 {
@@ -282,4 +282,46 @@ fn a_reset_of_one_state_acts_along_it() {
     // No jump on the guard in that mode, or none in that direction.
     assert_eq!(impact(Tuple, Guards::RING, Falling), None);
     assert_eq!(impact(Shady, Guards::FLOOR, Falling), None);
+}
+
+hybrid::model! {
+    /// A body that builds a vector with operators in an untyped `let` (a value that is not
+    /// `f64`, whose derivative the differentiators must not bind as one), and a real one, with
+    /// a guard (`rate_derivative`) and a switch (`field_sign_derivative`).
+    model VectorLets {
+        param g: f64 = 9.81;
+        state x, v;
+        surface floor = x;
+        surface drag = v;
+        mode Fall {
+            let r = Vector2::new(1.0, 2.0) * v;
+            let k = 2.0 * v;
+            d(x) = 0.5 * k;
+            d(v) = -g - 0.5 * sign(drag) + 0.0 * r[1];
+            on floor falling => Fall { v = -0.5 * v; }
+        }
+    }
+}
+
+/// It compiles (the vector's derivative was bound as an `f64`), the floor's rate `x' = k/2`
+/// has the exact derivative `w_v` through the untyped real `let`, and it simulates as
+/// written: from rest at `x = 1` the body falls at `g − ½` (the drag's sign negative once it
+/// moves) and reaches the floor at `√(2/(g − ½))`.
+#[test]
+fn an_untyped_let_of_a_vector_compiles_and_simulates() {
+    let m = VectorLets::default();
+    let (t, x, w) = (0.3, vector![0.4, -1.2], vector![0.7, -2.5]);
+    let fall = m.start(VectorLetsMode::Fall, t, &x);
+    let d = m.rate_derivative(fall, VectorLets::FLOOR, t, &x, 1.0, &w);
+    assert_eq!(d, Some(w[1]));
+    let x0 = vector![1.0, 0.0];
+    let mode = m.start(VectorLetsMode::Fall, 0.0, &x0);
+    let opts = hybrid::Options::default().rtol(1e-10).atol(1e-12);
+    let traj = hybrid::simulate(&m, mode, 0.0, x0, 0.5, &opts).unwrap();
+    let hit = traj
+        .events_of(hybrid::EventKind::Jump)
+        .next()
+        .expect("a bounce");
+    let t = (2.0 / (m.g - 0.5)).sqrt();
+    assert!((hit.t - t).abs() < 1e-9, "{} vs {t}", hit.t);
 }

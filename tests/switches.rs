@@ -1041,6 +1041,7 @@ hybrid::model! {
     /// Two relays that hold from the start, and a coordinate `y` driven towards the wall
     /// `y = 0` from either side (a region surface between declared modes that attracts).
     model HeldAtAWall {
+        param beyond: f64 = 0.1;
         state x0, x1, y;
         surface s0 = x0;
         surface s1 = x1;
@@ -1051,7 +1052,7 @@ hybrid::model! {
             d(y) = 1.0;
         }
         mode Above where wall > 0 {
-            d(x0) = -sign(s0) + 0.1;
+            d(x0) = -sign(s0) + beyond;
             d(x1) = -sign(s1) - 0.2;
             d(y) = -1.0;
         }
@@ -1060,10 +1061,29 @@ hybrid::model! {
 
 /// Both relays hold from `x = 0`; `y` reaches the wall at `t = ½`, beyond which the held
 /// motion presses back into it: the state would slide on the wall and both switches at once,
-/// which the engine does not represent, and says so there, naming all three surfaces.
+/// which the engine does not represent, and says so there, naming all three surfaces. So
+/// where the first relay's drift beyond the wall (1.5) lets it go there: the wall holds the
+/// state, and the slide on it would have to decide the relay.
 #[test]
 fn held_switches_at_an_attracting_region_surface_are_a_typed_error() {
-    let m = HeldAtAWall;
+    let m = HeldAtAWall { beyond: 1.5 };
+    let x = HeldAtAWall::state(0.0, 0.0, -0.5);
+    let mode = m.start(HeldAtAWallMode::Below, 0.0, &x);
+    let failure = simulate(&m, mode, 0.0, x, 1.0, &Options::default()).unwrap_err();
+    match &failure.error {
+        hybrid::Error::IntersectionSliding {
+            reason,
+            at,
+            surfaces,
+        } => {
+            assert!(reason.contains("let go"), "{reason}");
+            assert!((at.t - 0.5).abs() < 1e-12, "{at}");
+            let names: Vec<_> = surfaces.iter().map(|s| s.index).collect();
+            assert_eq!(names, [0, 1, 2]);
+        }
+        e => panic!("{e}"),
+    }
+    let m = HeldAtAWall::default();
     let x = HeldAtAWall::state(0.0, 0.0, -0.5);
     let mode = m.start(HeldAtAWallMode::Below, 0.0, &x);
     let failure = simulate(&m, mode, 0.0, x, 1.0, &Options::default()).unwrap_err();

@@ -53,9 +53,10 @@
 //! pays a second field instead. A switch is left where its `uᵢ` reaches `±1`, to that side.
 //!
 //! One switch slides as a region surface does (Filippov's combination of the two sides).
-//! Wherever the state is on two or more switches whose fields are affine in their signs
-//! (checked where it reaches them), and wherever a switch is reached or left while switches
-//! are held, the engine decides which switches hold by the **active set** at that instant: `u ∈ [−1, 1]ᵏ` with `w = q + M u` and `wᵢ = 0`
+//! Wherever the state is on two or more switches of a mode whose field is affine in the signs
+//! of all its switches (checked where it reaches them), and wherever a switch is reached or
+//! left while switches are held, the engine decides which switches hold by the **active
+//! set** at that instant: `u ∈ [−1, 1]ᵏ` with `w = q + M u` and `wᵢ = 0`
 //! where `|uᵢ| < 1`, `wᵢ ≤ 0` where `uᵢ = −1`, `wᵢ ≥ 0` where `uᵢ = 1` (a box-constrained
 //! linear complementarity problem over the switches the state is on, Stewart's active-set
 //! view of Filippov systems). One event per switch whose motion changed is logged at that
@@ -67,10 +68,17 @@
 //! one: for up to six switches it counts the solutions, and more than one (or none) is an
 //! [`Error::IntersectionSliding`] saying so; for more than six it takes the solution its
 //! least-index pivoting search reaches, the only one when `−M` is a P-matrix (which it does
-//! not verify), and a search that does not settle is the same error. Fields that are not
-//! affine in the signs of two or three switches take the multilinear intersection
-//! construction above (which on sign-affine fields is the same motion, at `2ᵏ` fields per
-//! stage); beyond three switches they end with that error.
+//! not verify), and a search that does not settle is the same error. On two or three
+//! switches of a mode whose field is not affine in its signs the engine takes the multilinear
+//! intersection construction above (which on sign-affine fields is the same motion, at `2ᵏ`
+//! fields per stage); beyond three such switches, that error.
+//!
+//! A region surface between declared modes reached while switches are held is crossed by the
+//! held motion where the same switches hold beyond it and that motion goes on across it (one
+//! event); where they do not all hold beyond it they are let go there and decided again in
+//! the mode beyond. Where the state would slide on that surface and on switches at once (the
+//! held motion beyond it presses back into it, or the switches let go and the surface holds
+//! the state), the run ends with [`Error::IntersectionSliding`].
 //!
 //! Events accumulating in finite time (Zeno) end the run with [`Termination::Zeno`] naming the
 //! estimated accumulation time, unless [`Model::at_zeno`] says how to continue.

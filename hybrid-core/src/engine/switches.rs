@@ -8,7 +8,7 @@ use crate::event::EventKind;
 use crate::model::Side;
 use crate::model::{Direction, Model, Transition, Watch};
 use crate::motion::{Held, Motion, MAX_HELD};
-use crate::sliding::held::{affine, decide, gains, held_point, Hold};
+use crate::sliding::held::{affine, decide, gains, held_point, split, Hold};
 use crate::stepper::Stepper;
 
 /// How near its bound a control `uᵢ` must be at a located exit for switch `i` to be left there
@@ -60,10 +60,11 @@ where
         let all: Vec<usize> = (0..S)
             .filter(|&s| model.switch_side(m, s).is_some())
             .collect();
-        match gains(&mut self.probe, m, &all, t, &x) {
-            Ok(g) => affine(&mut self.probe, m, &g, t, &x),
+        let check = split(&mut self.probe, m, &all, t, &x)
+            .and_then(|(f0, g)| affine(&mut self.probe, m, (&all, &f0, &g), t, &x));
+        match check {
             Err(f) if matches!(f.error(), Error::IntersectionSliding { .. }) => Ok(false),
-            Err(f) => Err(f),
+            check => check,
         }
     }
 
@@ -86,9 +87,10 @@ where
             return Ok(true);
         }
         let model = self.probe.model;
+        // The held switches are on their positive sides in a held motion's mode.
         if held
             .surfaces()
-            .any(|s| model.switch_side(next, s).is_none())
+            .any(|s| model.switch_side(next, s) != Some(Side::Positive))
         {
             return Ok(false);
         }
@@ -105,7 +107,8 @@ where
             }
             Err(f) => return Err(f),
         };
-        let across = self.probe.rate(next, i, t, &x, &v)? * d.sign() > 0.0;
+        // Tangent beyond it (a rate of zero) counts as going on, as for a region switch.
+        let across = self.probe.rate(next, i, t, &x, &v)? * d.sign() >= 0.0;
         if exit <= 0.0 || !across {
             self.probe.held = None;
             if exit > 0.0 {
@@ -184,7 +187,7 @@ where
             Vec::new()
         } else {
             let g = gains(&mut self.probe, mode, candidates, t, &x)?;
-            if !affine(&mut self.probe, mode, &g, t, &x)? {
+            if !affine(&mut self.probe, mode, (candidates, &g.f0, &g.g), t, &x)? {
                 let reason = "the fields are not affine in the signs of the switches reached, \
                               and the engine decides between many switches only for fields \
                               that are";

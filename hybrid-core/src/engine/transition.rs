@@ -39,14 +39,13 @@ where
 
     /// A crossing of surface `i` in direction `d` at the current point.
     pub(super) fn cross(&mut self, i: usize, d: Direction) -> Result<(), Fault> {
-        let m = self.motion.base_mode();
+        let (entry, m) = (self.motion, self.motion.base_mode());
         let transition = self.probe.model.transition(m, i, d, self.t, &self.x);
         if let Transition::None = transition {
             self.sides[i] = d.sign() as i8;
             return Ok(());
         }
         if let Transition::Switch(next) = transition {
-            let motion = self.motion;
             // Switches are decided by the equivalent control: two or more where the mode's
             // field is affine in the signs of all its switches, more than the multilinear
             // construction's three, or any while sliding on held switches. Two or three of a
@@ -58,13 +57,13 @@ where
             };
             if let Some(c) = &switches {
                 if c.len() > MAX_SURFACES
-                    || matches!(motion, Motion::Held(_))
+                    || matches!(entry, Motion::Held(_))
                     || (c.len() > 1 && self.affine_in_signs()?)
                 {
                     return self.decide_switches(c, &[], i);
                 }
             }
-            if let Motion::Held(held) = motion {
+            if let Motion::Held(held) = entry {
                 // A region surface between declared modes reached while sliding on switches:
                 // the held motion crosses it where it goes on beyond it; where the switches do
                 // not all hold beyond it, every held switch is let go below and `settle`
@@ -73,7 +72,7 @@ where
                     return Ok(());
                 }
             }
-            match motion {
+            match entry {
                 Motion::Filippov(Slide { alpha, .. })
                     if self.opt.sliding == SlidingMethod::Filippov
                         && next != alpha
@@ -158,11 +157,15 @@ where
             if let Motion::Held(held) = before {
                 // Every held switch is let go (on its surface: `settle` decides after the
                 // jump or the crossing which hold again), one event each, counted as one. Its
-                // side is the mode's (the sign its field reads): a side kept from before the
-                // hold would hide the crossing that field makes.
+                // side is the one the mode after carries (the sign its field reads): a side
+                // kept from before the hold would hide the crossing that field makes.
+                let beyond = match transition {
+                    Transition::Switch(beta) => beta,
+                    _ => m,
+                };
                 let mut prior = before;
                 for (n, s) in held.surfaces().enumerate() {
-                    if let Some(side) = self.probe.model.switch_side(m, s) {
+                    if let Some(side) = self.probe.model.switch_side(beyond, s) {
                         self.sides[s] = side.as_i8();
                     }
                     self.log_counted(s, EventKind::SlidingEnd, prior, n == 0)?;
@@ -174,7 +177,20 @@ where
         }
         match transition {
             Transition::None => Ok(()),
-            Transition::Switch(beta) => self.region(i, d, m, beta),
+            Transition::Switch(beta) => {
+                self.region(i, d, m, beta)?;
+                if let (Motion::Held(held), Motion::Filippov(_)) = (entry, self.motion) {
+                    // Switches let go at a region surface that holds the state: it would slide
+                    // on the surface and decide the switches on it at once, which the engine
+                    // does not represent (the slide takes the switches' sides as they were).
+                    let mut surfaces: Vec<usize> = held.surfaces().chain([i]).collect();
+                    surfaces.sort_unstable();
+                    let reason = "switches let go at a region surface between declared modes \
+                                  that holds the state on it";
+                    return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+                }
+                Ok(())
+            }
             Transition::Jump { mode, state } => self.jump(i, d, m, mode, state),
         }
     }

@@ -50,15 +50,14 @@ use nalgebra::{DMatrix, DVector};
 /// The most switches whose solutions [`decide`] enumerates (`3ᵏ` classifications).
 pub(crate) const ENUMERATED: usize = 6;
 
-/// The field of a sliding motion on switches, split by their signs at one point.
+/// The field of a sliding motion on switches, split by their signs at one point ([`gains`],
+/// over the switches it was given).
 pub(crate) struct Gains<const N: usize> {
-    /// The switches, in increasing index.
-    pub surfaces: Vec<usize>,
-    /// `f₀`: the field with the signs of `surfaces` zero.
+    /// `f₀`: the field with the signs of the switches zero.
     pub f0: State<N>,
-    /// `gᵢ`: the field with `σᵢ = 1` less `f₀`, for each of `surfaces`.
+    /// `gᵢ`: the field with `σᵢ = 1` less `f₀`, for each of the switches.
     pub g: Vec<State<N>>,
-    /// `Mⱼᵢ = ∇hⱼ · gᵢ` (row `j`, column `i`, both over `surfaces`).
+    /// `Mⱼᵢ = ∇hⱼ · gᵢ` (row `j`, column `i`, both over the switches).
     pub m: DMatrix<f64>,
     /// `qⱼ = dhⱼ/dt` along `f₀`.
     pub q: DVector<f64>,
@@ -148,20 +147,37 @@ where
         m.set_column(c, &column);
         g.push(fi - f0);
     }
-    Ok(Gains {
-        surfaces: surfaces.to_vec(),
-        f0,
-        g,
-        m,
-        q,
-    })
+    Ok(Gains { f0, g, m, q })
+}
+
+/// The split `f₀ + Σ σᵢ gᵢ` of `mode`'s field in the signs of `surfaces` at `(t, x)` alone,
+/// `(f₀, [gᵢ])`: `k + 1` fields and no rates (for [`affine`]).
+pub(crate) fn split<Md, const N: usize, const S: usize>(
+    probe: &mut Probe<'_, Md, N, S>,
+    mode: Md::Mode,
+    surfaces: &[usize],
+    t: f64,
+    x: &State<N>,
+) -> Result<(State<N>, Vec<State<N>>), Fault>
+where
+    Md: Model<N, S>,
+{
+    let mut s = signs(probe.model, mode, surfaces);
+    let f0 = field_with(probe, mode, t, x, &s)?;
+    let mut g = Vec::with_capacity(surfaces.len());
+    for &i in surfaces {
+        s[i] = 1.0;
+        g.push(field_with(probe, mode, t, x, &s)? - f0);
+        s[i] = 0.0;
+    }
+    Ok((f0, g))
 }
 
 /// The most switches whose pairs [`affine`] checks one by one.
 const PAIRWISE: usize = 8;
 
 /// Whether `mode`'s field is affine in the signs of `surfaces` at `(t, x)`, from its split
-/// `gains` there, to `10⁻⁹` of the fields' size: `f(σᵢ = −1) = f₀ − gᵢ` for every switch;
+/// `f₀ + Σ σᵢ gᵢ` there ([`split`], or the one [`gains`] holds), to `10⁻⁹` of the fields' size: `f(σᵢ = −1) = f₀ − gᵢ` for every switch;
 /// `f(σᵢ = σⱼ = 1) = f₀ + gᵢ + gⱼ` for every pair of up to [`PAIRWISE`] switches; and
 /// `f(σ) = f₀ + Σᵢ σᵢ gᵢ` at four sign patterns of all of them (all positive, alternating,
 /// in pairs, Thue–Morse), where a product of signs generically shows. At the entry of a
@@ -169,21 +185,20 @@ const PAIRWISE: usize = 8;
 pub(crate) fn affine<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     mode: Md::Mode,
-    gains: &Gains<N>,
+    (surfaces, f0, g): (&[usize], &State<N>, &[State<N>]),
     t: f64,
     x: &State<N>,
 ) -> Result<bool, Fault>
 where
     Md: Model<N, S>,
 {
-    let surfaces = &gains.surfaces;
-    let scale = 1.0 + gains.f0.amax() + gains.g.iter().map(|g| g.amax()).fold(0.0, f64::max);
+    let scale = 1.0 + f0.amax() + g.iter().map(|g| g.amax()).fold(0.0, f64::max);
     let close = |a: &State<N>, b: &State<N>| (a - b).amax() <= 1e-9 * scale;
     let mut s = signs(probe.model, mode, surfaces);
     for (c, &i) in surfaces.iter().enumerate() {
         s[i] = -1.0;
         let minus = field_with(probe, mode, t, x, &s)?;
-        if !close(&minus, &(gains.f0 - gains.g[c])) {
+        if !close(&minus, &(*f0 - g[c])) {
             return Ok(false);
         }
         s[i] = 1.0;
@@ -192,7 +207,7 @@ where
                 s[j] = 1.0;
                 let both = field_with(probe, mode, t, x, &s)?;
                 s[j] = 0.0;
-                if !close(&both, &(gains.f0 + gains.g[c] + gains.g[d])) {
+                if !close(&both, &(*f0 + g[c] + g[d])) {
                     return Ok(false);
                 }
             }
@@ -206,11 +221,11 @@ where
         |c| c.count_ones() % 2 == 0,
     ];
     for pattern in patterns {
-        let mut expected = gains.f0;
+        let mut expected = *f0;
         for (c, &i) in surfaces.iter().enumerate() {
             let sign = if pattern(c) { 1.0 } else { -1.0 };
             s[i] = sign;
-            expected += gains.g[c] * sign;
+            expected += g[c] * sign;
         }
         if !close(&field_with(probe, mode, t, x, &s)?, &expected) {
             return Ok(false);

@@ -25,18 +25,31 @@ use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned;
 use syn::{Expr, Ident, Pat, Type};
 
-/// The name a plain `let` pattern binds (`name`, `name: T`; not `mut name`), and whether its
-/// value is real (`f64` or no type given; other types only carry constants).
-fn bound_name(pat: &Pat) -> Option<(&Ident, bool)> {
+/// What a `let` says of its value's type.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Typed {
+    /// `: f64`.
+    Real,
+    /// No type: real or not (`Vector2::new(1.0, 2.0) * x` is not); its derivative is bound
+    /// without a type, so that it takes the type its expression has.
+    Untyped,
+    /// Another type: only a constant has a derivative (zero).
+    Other,
+}
+
+/// The name a plain `let` pattern binds (`name`, `name: T`; not `mut name`), and what it says
+/// of its value's type.
+fn bound_name(pat: &Pat) -> Option<(&Ident, Typed)> {
     match pat {
         // Not `mut`: a later assignment would change what the derivatives read.
         Pat::Ident(p) if p.by_ref.is_none() && p.subpat.is_none() && p.mutability.is_none() => {
-            Some((&p.ident, true))
+            Some((&p.ident, Typed::Untyped))
         }
         Pat::Type(p) => {
             let real =
                 matches!(&*p.ty, Type::Path(t) if t.qself.is_none() && t.path.is_ident("f64"));
-            bound_name(&p.pat).map(|(name, _)| (name, real))
+            let typed = if real { Typed::Real } else { Typed::Other };
+            bound_name(&p.pat).map(|(name, _)| (name, typed))
         }
         _ => None,
     }
@@ -44,8 +57,8 @@ fn bound_name(pat: &Pat) -> Option<(&Ident, bool)> {
 
 /// The names a `let` binds with the expression each is bound to: a plain pattern
 /// ([`bound_name`]) with its whole value, or a tuple of them with a tuple of as many values
-/// (`let (a, b) = (x, y);`), each with whether its value is real. `None` for other patterns.
-fn bound_names<'b>(pat: &'b Pat, expr: &'b Expr) -> Option<Vec<(&'b Ident, bool, &'b Expr)>> {
+/// (`let (a, b) = (x, y);`), each with what it says of its type. `None` for other patterns.
+fn bound_names<'b>(pat: &'b Pat, expr: &'b Expr) -> Option<Vec<(&'b Ident, Typed, &'b Expr)>> {
     if let (Pat::Tuple(p), Expr::Tuple(e)) = (pat, expr) {
         if p.elems.len() != e.elems.len() {
             return None;
@@ -54,16 +67,26 @@ fn bound_names<'b>(pat: &'b Pat, expr: &'b Expr) -> Option<Vec<(&'b Ident, bool,
             .elems
             .iter()
             .zip(&e.elems)
-            .map(|(p, e)| bound_name(p).map(|(name, real)| (name, real, e)))
+            .map(|(p, e)| bound_name(p).map(|(name, typed)| (name, typed, e)))
             .collect();
     }
-    bound_name(pat).map(|(name, real)| vec![(name, real, expr)])
+    bound_name(pat).map(|(name, typed)| vec![(name, typed, expr)])
 }
 
-/// The binding `let name: f64 = d;` of a derivative, and the derivative as that name.
-fn bind_derivative(name: Ident, d: Option<Deriv>, stmts: &mut Vec<TokenStream>) -> Option<Deriv> {
+/// The binding `let name: f64 = d;` of a derivative (`let name = d;` where the value it
+/// differentiates has no declared type), and the derivative as that name.
+fn bind_derivative(
+    name: Ident,
+    d: Option<Deriv>,
+    typed: Typed,
+    stmts: &mut Vec<TokenStream>,
+) -> Option<Deriv> {
     match d? {
         Deriv::Zero => Some(Deriv::Zero),
+        Deriv::Expr(e) if typed == Typed::Untyped => {
+            stmts.push(quote! { let #name = #e; });
+            Some(Deriv::Expr(quote! { #name }))
+        }
         Deriv::Expr(e) => {
             stmts.push(quote! { let #name: f64 = #e; });
             Some(Deriv::Expr(quote! { #name }))
@@ -83,12 +106,13 @@ pub(super) fn let_derivatives(
     refuse: impl Fn(&Deriv) -> bool,
 ) -> Option<Vec<(Ident, Option<Deriv>)>> {
     let mut bound = Vec::new();
-    for (j, (name, real, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate() {
-        let d = derivative_of(expr, names).filter(|d| real || matches!(d, Deriv::Zero));
+    for (j, (name, typed, expr)) in bound_names(&b.pat, &b.expr)?.into_iter().enumerate() {
+        let d = derivative_of(expr, names)
+            .filter(|d| typed != Typed::Other || matches!(d, Deriv::Zero));
         if d.as_ref().is_some_and(&refuse) {
             return None;
         }
-        let d = bind_derivative(format_ident!("{}{}_{}", prefix, k, j), d, stmts);
+        let d = bind_derivative(format_ident!("{}{}_{}", prefix, k, j), d, typed, stmts);
         bound.push((name.clone(), d));
     }
     stmts.push(binding(b));
@@ -128,7 +152,12 @@ fn mode_arm(enum_name: &Ident, def: &ModelDef, mode: &CheckedMode) -> Option<Tok
                 let f = format_ident!("__hybrid_f{}", i);
                 stmts.push(quote_spanned! {expr.span()=> let #f: f64 = #expr; });
                 let d = derivative_of(expr, &names);
-                field_derivs[i] = bind_derivative(format_ident!("__hybrid_df{}", i), d, &mut stmts);
+                field_derivs[i] = bind_derivative(
+                    format_ident!("__hybrid_df{}", i),
+                    d,
+                    Typed::Real,
+                    &mut stmts,
+                );
             }
             BodyItem::Jump(_) | BodyItem::Zeno(_) => {}
         }
