@@ -839,6 +839,26 @@ fn swing(c: f64, x0: f64, w: f64, tau: f64) -> [f64; 2] {
     [c + (x0 - c) * cs + sn / w, -(x0 - c) * w * sn + cs]
 }
 
+/// `traj`'s events are `expected` (time, kind, surface), their times within `time_tol`, and
+/// its end state is `end` within `10⁻⁹` (a few steps of the tolerance after the last event).
+fn assert_run<M: Copy + core::fmt::Debug>(
+    traj: &hybrid::Trajectory<M, 4>,
+    expected: &[(f64, EventKind, usize)],
+    time_tol: f64,
+    end: [f64; 4],
+) {
+    let events: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();
+    let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2)).collect();
+    assert_eq!(events, kinds, "{:?}", traj.events);
+    for (e, (t, ..)) in traj.events.iter().zip(expected) {
+        assert!((e.t - t).abs() < time_tol, "{} vs {t}", e.t);
+    }
+    for (r, want) in end.iter().enumerate() {
+        let x = traj.last.x[r];
+        assert!((x - want).abs() < 1e-9, "{r}: {x} vs {want}");
+    }
+}
+
 /// From the wall, both masses stuck to the belt, `xᵢ = vb t`. The second breaks loose where
 /// its spring reaches the friction, `3 x₁ = fs` at `t₁ = ⅓`, and swings after as
 /// `x₁ = ⅓ + sin(√3 (t − t₁))/√3` (below the belt's speed up to `t = 0.8`). The first, still
@@ -900,29 +920,15 @@ fn a_held_contact_carries_its_mass_across_a_region_surface() {
         let mode = m.start(MarkedBeltMode::Before, 0.0, &x);
         let traj = simulate(&m, mode, 0.0, x, 0.8, &opts).unwrap_or_else(|f| panic!("{}", f.error));
         let expected: Vec<_> = start.iter().chain(&expected).collect();
-        let events: Vec<_> = traj
-            .events
-            .iter()
-            .map(|e| (e.kind, e.surface, e.after.codimension()))
-            .collect();
-        let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2, e.3)).collect();
+        let codims: Vec<_> = traj.events.iter().map(|e| e.after.codimension()).collect();
+        let want: Vec<_> = expected.iter().map(|e| e.3).collect();
         assert_eq!(
-            events, kinds,
+            codims, want,
             "mark {at}, stiffer {stiffer}: {:?}",
             traj.events
         );
-        for (e, (t, ..)) in traj.events.iter().zip(expected) {
-            assert!((e.t - t).abs() < 1e-12, "{} vs {t}", e.t);
-        }
-        let end = [x0[0], x0[1], x1[0], x1[1]];
-        for (r, want) in end.iter().enumerate() {
-            assert!(
-                (traj.last.x[r] - want).abs() < 1e-9,
-                "{}: {} vs {want}",
-                r,
-                traj.last.x[r]
-            );
-        }
+        let expected: Vec<_> = expected.iter().map(|e| (e.0, e.1, e.2)).collect();
+        assert_run(&traj, &expected, 1e-12, [x0[0], x0[1], x1[0], x1[1]]);
     }
 }
 
@@ -955,23 +961,9 @@ fn a_contact_held_from_below_lets_go_at_a_region_surface_to_the_side_its_field_t
         (tm, Crossing, 0),
         (tm, SlidingStart, 1),
     ];
-    let events: Vec<_> = traj.events.iter().map(|e| (e.kind, e.surface)).collect();
-    let kinds: Vec<_> = expected.iter().map(|e| (e.1, e.2)).collect();
-    assert_eq!(events, kinds, "{:?}", traj.events);
     // Located on the integrated free motion of the first mass: within 10⁻¹⁰ (8·10⁻¹²).
-    for (e, (t, ..)) in traj.events.iter().zip(&expected) {
-        assert!((e.t - t).abs() < 1e-10, "{} vs {t}", e.t);
-    }
     let x0 = swing(1.0 / 3.0, 0.6, 3f64.sqrt(), t_end - tm);
-    let end = [x0[0], x0[1], t_end, 1.0];
-    for (r, want) in end.iter().enumerate() {
-        assert!(
-            (traj.last.x[r] - want).abs() < 1e-9,
-            "{}: {} vs {want}",
-            r,
-            traj.last.x[r]
-        );
-    }
+    assert_run(&traj, &expected, 1e-10, [x0[0], x0[1], t_end, 1.0]);
 }
 
 hybrid::model! {

@@ -112,12 +112,9 @@ where
         if exit <= 0.0 || !across {
             self.probe.held = None;
             if exit > 0.0 {
-                let mut surfaces: Vec<usize> = held.surfaces().collect();
-                surfaces.push(i);
-                surfaces.sort_unstable();
                 let reason = "sliding on switches reaches a region surface between declared \
                               modes, and the held motion beyond it presses back into it";
-                return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+                return Err(self.on_held_and_region(held, i, reason));
             }
             return Ok(false);
         }
@@ -126,6 +123,20 @@ where
         self.sides[i] = d.sign() as i8;
         self.log(i, EventKind::Crossing, before)?;
         Ok(true)
+    }
+
+    /// [`Error::IntersectionSliding`] for `reason` on the switches of `held` and region
+    /// surface `i` together.
+    #[cold]
+    pub(super) fn on_held_and_region(
+        &self,
+        held: Held<Md::Mode>,
+        i: usize,
+        reason: &'static str,
+    ) -> Fault {
+        let mut surfaces: Vec<usize> = held.surfaces().chain([i]).collect();
+        surfaces.sort_unstable();
+        Fault::from(self.intersection_sliding(&surfaces, reason))
     }
 
     /// `m` with switch `i` on `side`: by the crossing of `i` towards that side, which the

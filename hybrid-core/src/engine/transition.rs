@@ -183,11 +183,9 @@ where
                     // Switches let go at a region surface that holds the state: it would slide
                     // on the surface and decide the switches on it at once, which the engine
                     // does not represent (the slide takes the switches' sides as they were).
-                    let mut surfaces: Vec<usize> = held.surfaces().chain([i]).collect();
-                    surfaces.sort_unstable();
                     let reason = "switches let go at a region surface between declared modes \
                                   that holds the state on it";
-                    return Err(Fault::from(self.intersection_sliding(&surfaces, reason)));
+                    return Err(self.on_held_and_region(held, i, reason));
                 }
                 Ok(())
             }

@@ -131,27 +131,21 @@ where
     Md: Model<N, S>,
 {
     let k = surfaces.len();
-    let mut s = signs(probe.model, mode, surfaces);
-    let f0 = field_with(probe, mode, t, x, &s)?;
+    let (f0, g) = split(probe, mode, surfaces, t, x)?;
     let mut q = DVector::zeros(k);
     rates_into(probe, (mode, surfaces), (t, x, &f0), &mut q)?;
-    let mut g = Vec::with_capacity(k);
     let mut m = DMatrix::zeros(k, k);
     let mut column = DVector::zeros(k);
-    for (c, &i) in surfaces.iter().enumerate() {
-        s[i] = 1.0;
-        let fi = field_with(probe, mode, t, x, &s)?;
-        s[i] = 0.0;
-        rates_into(probe, (mode, surfaces), (t, x, &fi), &mut column)?;
+    for (c, gc) in g.iter().enumerate() {
+        rates_into(probe, (mode, surfaces), (t, x, &(f0 + gc)), &mut column)?;
         column -= &q;
         m.set_column(c, &column);
-        g.push(fi - f0);
     }
     Ok(Gains { f0, g, m, q })
 }
 
 /// The split `f₀ + Σ σᵢ gᵢ` of `mode`'s field in the signs of `surfaces` at `(t, x)` alone,
-/// `(f₀, [gᵢ])`: `k + 1` fields and no rates (for [`affine`]).
+/// `(f₀, [gᵢ])`: `k + 1` fields and no rates ([`affine`]; [`gains`] adds the rates).
 pub(crate) fn split<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     mode: Md::Mode,
@@ -297,9 +291,31 @@ where
     }
 }
 
-/// The field of `mode` at `(t, x)` moved from the signs `signs` by `dsigns` (nonzero on
-/// `surfaces` only, by `−δ` there), from `v` there: `v + Σᵢ dσᵢ gᵢ` by the model's
-/// [`Model::field_sign_derivative`] where it gives one, else the field at the new signs.
+/// The change of `mode`'s field at `(t, x)` from the signs `signs` when those of `surfaces`
+/// move by `−step`: `−Σᵢ stepᵢ gᵢ`, by the model's [`Model::field_sign_derivative`], or
+/// `None` where it gives none (or one not finite).
+fn sign_step<Md, const N: usize, const S: usize>(
+    model: &Md,
+    mode: Md::Mode,
+    (t, x): (f64, &State<N>),
+    signs: &[f64; S],
+    (surfaces, step): (&[usize], &DVector<f64>),
+) -> Option<State<N>>
+where
+    Md: Model<N, S>,
+{
+    let mut dsigns = [0.0; S];
+    for (&i, &d) in surfaces.iter().zip(step.as_slice()) {
+        dsigns[i] = -d;
+    }
+    model
+        .field_sign_derivative(mode, t, x, signs, &dsigns)
+        .filter(|dv| all_finite(dv, []))
+}
+
+/// The field of `mode` at `(t, x)` moved from the signs `signs` by `−δ` on `surfaces`
+/// (`signs` moved with it), from `v` there: `v − Σᵢ δᵢ gᵢ` by [`sign_step`], else the field at
+/// the new signs.
 fn moved<Md, const N: usize, const S: usize>(
     probe: &mut Probe<'_, Md, N, S>,
     (mode, surfaces): (Md::Mode, &[usize]),
@@ -310,19 +326,13 @@ fn moved<Md, const N: usize, const S: usize>(
 where
     Md: Model<N, S>,
 {
-    let mut dsigns = [0.0; S];
-    for (&i, &d) in surfaces.iter().zip(delta.as_slice()) {
-        dsigns[i] = -d;
-    }
-    let change = probe
-        .model
-        .field_sign_derivative(mode, t, x, signs, &dsigns);
+    let change = sign_step(probe.model, mode, (t, x), signs, (surfaces, delta));
     for (&i, &d) in surfaces.iter().zip(delta.as_slice()) {
         signs[i] -= d;
     }
     match change {
-        Some(dv) if all_finite(&dv, []) => Ok(v + dv),
-        _ => field_with(probe, mode, t, x, signs),
+        Some(dv) => Ok(v + dv),
+        None => field_with(probe, mode, t, x, signs),
     }
 }
 
@@ -516,16 +526,8 @@ where
         return Ok(None);
     };
     let base = signs(probe.model, held.mode, &surfaces);
-    let mut dsigns = [0.0; S];
-    for (&i, &ci) in surfaces.iter().zip(c.as_slice()) {
-        dsigns[i] = -ci;
-    }
-    match probe
-        .model
-        .field_sign_derivative(held.mode, t, x, &base, &dsigns)
-    {
-        Some(dx) if all_finite(&dx, []) => return Ok(Some(dx)),
-        _ => {}
+    if let Some(dx) = sign_step(probe.model, held.mode, (t, x), &base, (&surfaces, &c)) {
+        return Ok(Some(dx));
     }
     let f0 = field_with(probe, held.mode, t, x, &base)?;
     let fc = field_with(probe, held.mode, t, x, &with_controls(&base, &surfaces, &c))?;
